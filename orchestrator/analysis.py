@@ -1,0 +1,93 @@
+"""Material response from the canonical table: peak strength, moduli, Poisson's ratio, dilatancy.
+
+Compression positive. Definitions:
+- φ_peak = asin((σ1 - σ3)/(σ1 + σ3)) at peak q, with σ1 = σa, σ3 = σr.
+- E_initial: least-squares slope of q against εa over the initial part (q ≤ half the peak,
+  before the peak; at least three points). Seed 003 Eq. 1: E = Δσa/Δεa (σ3 constant).
+- E50: secant modulus q50/εa(q50) at half the peak deviator.
+- ν: seed 003 Eq. 2 as it should read, ν = -Δεr/Δεa = (1 - Δεv/Δεa)/2 over the same initial
+  part. (The seed prints ½(Δεx + Δεy)/Δεa, which lacks the minus sign of the lateral strains.)
+- dilatancy: the rate d = -dεv/dεa (smoothed) and the angle sin ψ = d/(2 + d), which for
+  compression-positive strains equals -ε̇v/(2ε̇a - ε̇v).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+MIN_FIT_POINTS = 3
+
+
+def shear_rows(table: pd.DataFrame) -> pd.DataFrame:
+    """Shear-stage rows with a leading row at εa = 0 taken from the end of consolidation."""
+    return table[table["stage"] == "shear"].reset_index(drop=True)
+
+
+def _initial_window(shear: pd.DataFrame, i_peak: int) -> pd.DataFrame:
+    q_peak = shear["q"].iloc[i_peak]
+    window = shear.iloc[: i_peak + 1]
+    window = window[window["q"] <= 0.5 * q_peak]
+    if len(window) < MIN_FIT_POINTS:
+        window = shear.iloc[: max(MIN_FIT_POINTS, i_peak + 1)]
+    return window
+
+
+def _slope(x: np.ndarray, y: np.ndarray) -> float:
+    if len(x) < 2 or np.ptp(x) == 0:
+        return float("nan")
+    return float(np.polyfit(x, y, 1)[0])
+
+
+def _smooth(values: np.ndarray, width: int = 5) -> np.ndarray:
+    if len(values) < width:
+        return values
+    kernel = np.ones(width) / width
+    padded = np.pad(values, width // 2, mode="edge")
+    return np.convolve(padded, kernel, mode="valid")
+
+
+def summarize(table: pd.DataFrame) -> dict[str, Any]:
+    """The summary of one test (all numbers recomputable from the table)."""
+    shear = shear_rows(table)
+    if shear.empty:
+        return {"error": "no shear rows"}
+    eps_a, q, eps_v = shear["eps_a"].to_numpy(), shear["q"].to_numpy(), shear["eps_v"].to_numpy()
+    i_peak = int(np.argmax(q))
+    s1, s3 = shear["sigma_a"].iloc[i_peak], shear["sigma_r"].iloc[i_peak]
+    window = _initial_window(shear, i_peak)
+    e_initial = _slope(window["eps_a"].to_numpy(), window["q"].to_numpy())
+    dv_da = _slope(window["eps_a"].to_numpy(), window["eps_v"].to_numpy())
+    q50 = 0.5 * q[i_peak]
+    e50 = float("nan")
+    above = np.nonzero(q[: i_peak + 1] >= q50)[0]
+    if len(above):
+        j = int(above[0])
+        eps50 = eps_a[j] if j == 0 else float(np.interp(q50, [q[j - 1], q[j]], [eps_a[j - 1], eps_a[j]]))
+        e50 = q50 / eps50 if eps50 > 0 else float("nan")
+    rate = -np.gradient(_smooth(eps_v), eps_a) if len(shear) > 2 else np.array([float("nan")])
+    d_max = float(np.nanmax(rate))
+    i_contract = int(np.argmax(eps_v))
+    return {
+        "peak_q": float(q[i_peak]),
+        "eps_a_at_peak": float(eps_a[i_peak]),
+        "stress_ratio_at_peak": float(s1 / s3),
+        "friction_angle_peak_deg": math.degrees(math.asin((s1 - s3) / (s1 + s3))),
+        "youngs_modulus_initial": e_initial,
+        "youngs_modulus_e50": e50,
+        "poisson_ratio_initial": 0.5 * (1 - dv_da),
+        "max_contraction_eps_v": float(eps_v[i_contract]),
+        "eps_a_at_max_contraction": float(eps_a[i_contract]),
+        "max_dilatancy_rate": d_max,
+        "max_dilatancy_angle_deg": math.degrees(math.asin(max(-1.0, min(1.0, d_max / (2 + d_max))))),
+        "q_final": float(q[-1]),
+        "eps_v_final": float(eps_v[-1]),
+        "eps_a_final": float(eps_a[-1]),
+        "porosity_initial": float(shear["porosity"].iloc[0]),
+        "porosity_final": float(shear["porosity"].iloc[-1]),
+        "sigma_r_mean": float(shear["sigma_r"].mean()),
+        "initial_fit_points": int(len(window)),
+    }

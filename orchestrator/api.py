@@ -1,0 +1,109 @@
+"""The glue: spec file -> run directory with results (render, execute, parse, analyse)."""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, Optional
+
+import pandas as pd
+
+from . import analysis, plots
+from .engines import liggghts
+from .engines.common import prepare
+from .errors import CttError, SpecError
+from .packing import PackingError
+from .parsing.liggghts import parse_run
+from .rundir import RunDir, run_dir_for
+from .runner import execute, liggghts_command, solver_version, tail_last_line
+from .spec import Spec
+from .specio import load_spec, spec_hash, spec_to_dict
+
+DEFAULT_TIMEOUT = 6 * 3600.0
+
+
+@dataclass(frozen=True)
+class Rendered:
+    """A spec and its rendered input files (pure; nothing written yet)."""
+
+    spec: Spec
+    spec_hash: str
+    files: dict[str, str]
+    plan: object
+
+
+def render_spec(spec: Spec, source: str = "<spec>") -> Rendered:
+    """Render all input files of a spec (raises SpecError for an impossible packing)."""
+    try:
+        plan, packing = prepare(spec)
+    except PackingError as exc:
+        raise SpecError([f"{source}: sample: {exc}"]) from None
+    digest = spec_hash(spec)
+    files = liggghts.render(spec_to_dict(spec), plan, packing, digest)
+    return Rendered(spec, digest, files, plan)
+
+
+def finish(run: RunDir) -> tuple[pd.DataFrame, dict]:
+    """Parse a run directory and write results.csv, summary.json and plot.png."""
+    table = parse_run(run.path)
+    table.to_csv(run.path / "results.csv", index=False)
+    summary = analysis.summarize(table)
+    (run.path / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    plots.save_test_plot(table, run.path / "plot.png", run.path.name)
+    return table, summary
+
+
+def _progress_callback(run: RunDir, target: float, quiet: bool) -> tuple[Optional[Callable[[], None]], Callable[[], None]]:
+    if quiet:
+        return None, lambda: None
+    from tqdm import tqdm
+
+    bar = tqdm(total=round(100 * target, 2), unit="% εa", desc=run.path.name, leave=True)
+    h0: list[float] = []
+
+    def poll() -> None:
+        if not h0:
+            text = (run.path / "stdout.txt").read_text(errors="replace") if (run.path / "stdout.txt").exists() else ""
+            marker = text.find("CTT_STAGE shear h0 ")
+            if marker < 0:
+                return
+            h0.append(float(text[marker:].split()[3]))
+        line = tail_last_line(run.path / "table_shear.txt")
+        if not line or line.startswith("step"):
+            return
+        parts = line.split()
+        eps = (h0[0] - (float(parts[1]) - float(parts[2]))) / h0[0]
+        bar.n = round(min(100 * target, 100 * eps), 2)
+        bar.refresh()
+
+    return poll, bar.close
+
+
+def run_spec(spec_path: Path, runs_root: Path, *, force: bool = False, quiet: bool = False, np: int = 1,
+             timeout: float = DEFAULT_TIMEOUT) -> RunDir:
+    """Validate, render, run and analyse one spec; a finished identical run is reused."""
+    spec = load_spec(spec_path)
+    rendered = render_spec(spec, str(spec_path))
+    command = liggghts_command(liggghts.DECK, np=np)  # SolverNotFound before any directory exists
+    run = run_dir_for(runs_root, spec.name, rendered.spec_hash)
+    if run.is_finished() and not force:
+        return run
+    run.write_inputs(rendered.files, spec_to_dict(spec))
+    run.write_status(state="running", engine="liggghts", solver_version=solver_version("liggghts"),
+                     spec_hash=rendered.spec_hash, np=np, created=time.time())
+    poll, close = _progress_callback(run, spec.stages.shear.target_axial_strain, quiet)
+    wall_start = time.perf_counter()
+    try:
+        solver_seconds = execute(run, command, timeout, on_poll=poll)
+    finally:
+        close()
+    try:
+        finish(run)
+    except CttError as exc:
+        run.write_status(state="failed", reason=f"parsing failed: {exc}")
+        raise
+    run.write_status(state="finished", reason=None, solver_seconds=solver_seconds,
+                     total_seconds=time.perf_counter() - wall_start)
+    return run

@@ -1,0 +1,94 @@
+"""Command line: ctt validate | render | run | summarize."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from .errors import CttError, SpecError
+
+
+def _cmd_validate(args: argparse.Namespace) -> int:
+    from .specio import load_spec
+
+    spec = load_spec(args.spec)
+    print(f"{args.spec}: valid ({spec.name}, engine {spec.engine})")
+    return 0
+
+
+def _cmd_render(args: argparse.Namespace) -> int:
+    from .api import render_spec
+    from .specio import load_spec, spec_to_dict
+    from .rundir import RunDir
+
+    spec = load_spec(args.spec)
+    rendered = render_spec(spec, str(args.spec))
+    RunDir(Path(args.out)).write_inputs(rendered.files, spec_to_dict(spec))
+    print(f"rendered {len(rendered.files)} files into {args.out} (spec hash {rendered.spec_hash})")
+    return 0
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from .api import run_spec
+
+    run = run_spec(Path(args.spec), Path(args.runs_dir), force=args.force, quiet=args.quiet, np=args.np,
+                   timeout=args.timeout)
+    summary = json.loads((run.path / "summary.json").read_text())
+    print(f"run directory: {run.path}")
+    print(f"  peak q = {summary['peak_q'] / 1e3:.1f} kPa at εa = {100 * summary['eps_a_at_peak']:.2f} %, "
+          f"φ_peak = {summary['friction_angle_peak_deg']:.1f}°, E_initial = {summary['youngs_modulus_initial'] / 1e6:.1f} MPa")
+    print(f"  summary: {run.path / 'summary.json'}")
+    print(f"  plot:    {run.path / 'plot.png'}")
+    return 0
+
+
+def _cmd_summarize(args: argparse.Namespace) -> int:
+    from .api import finish
+    from .rundir import RunDir
+
+    _, summary = finish(RunDir(Path(args.run_dir)))
+    print(json.dumps(summary, indent=2))
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="ctt", description="Virtual conventional triaxial tests with DEM solvers")
+    sub = parser.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("validate", help="check a spec file")
+    p.add_argument("spec")
+    p.set_defaults(func=_cmd_validate)
+    p = sub.add_parser("render", help="write the solver inputs of a spec without running")
+    p.add_argument("spec")
+    p.add_argument("--out", required=True)
+    p.set_defaults(func=_cmd_render)
+    p = sub.add_parser("run", help="run a test: render, solve, parse, summarize")
+    p.add_argument("spec")
+    p.add_argument("--runs-dir", default="runs")
+    p.add_argument("--force", action="store_true", help="rerun even if an identical run finished")
+    p.add_argument("--quiet", action="store_true", help="no progress bar (CI)")
+    p.add_argument("--np", type=int, default=1, help="MPI ranks for LIGGGHTS")
+    p.add_argument("--timeout", type=float, default=6 * 3600.0, help="seconds before the solver is killed")
+    p.set_defaults(func=_cmd_run)
+    p = sub.add_parser("summarize", help="(re)parse a run directory into results.csv, summary.json, plot.png")
+    p.add_argument("run_dir")
+    p.set_defaults(func=_cmd_summarize)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except SpecError as exc:
+        for line in exc.lines:
+            print(line, file=sys.stderr)
+        return exc.exit_code
+    except CttError as exc:
+        print(f"ctt: error: {exc}", file=sys.stderr)
+        return exc.exit_code
+
+
+if __name__ == "__main__":
+    sys.exit(main())

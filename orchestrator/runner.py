@@ -1,0 +1,138 @@
+"""Running a solver: argument list (no shell), timeout, logs to files, live progress, checks.
+
+A run counts as failed unless the exit code is 0, no ``ERROR`` line was printed and the
+expected outputs exist (atomate2's rule). Failed, killed and timed-out runs keep their
+directory and a status that says why.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import subprocess
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, Optional
+
+from .errors import SolverFailed, SolverNotFound
+from .rundir import RunDir
+
+INSTALL_HINT = {
+    "liggghts": "install it with: sudo apt-get update && sudo apt-get install -y liggghts "
+                "(or set CTT_LIGGGHTS to the binary)",
+    "yade": "install it with: sudo apt-get update && sudo apt-get install -y yade (or set CTT_YADE)",
+}
+_ERROR = re.compile(r"^ERROR.*$", re.MULTILINE)
+
+
+@dataclass(frozen=True)
+class SolverCommand:
+    """How to start one engine on this machine (machine settings, never in the spec)."""
+
+    engine: str
+    argv: list[str]
+    expected: tuple[str, ...]
+
+
+def find_binary(engine: str) -> str:
+    """The solver binary: $CTT_<ENGINE> or the name on PATH; SolverNotFound with a hint."""
+    configured = os.environ.get(f"CTT_{engine.upper()}")
+    candidate = configured or engine
+    path = shutil.which(candidate)
+    if path is None:
+        raise SolverNotFound(f"solver '{candidate}' not found on PATH; {INSTALL_HINT[engine]}")
+    return path
+
+
+def liggghts_command(deck: str, np: int = 1) -> SolverCommand:
+    """`liggghts -in deck`, under mpirun when np > 1; stdout line-buffered so errors survive."""
+    argv = [find_binary("liggghts"), "-in", deck]
+    if np > 1:
+        mpirun = shutil.which("mpirun")
+        if mpirun is None:
+            raise SolverNotFound("mpirun not found for --np > 1; install openmpi-bin")
+        argv = [mpirun, "--allow-run-as-root", "--oversubscribe", "-np", str(np), *argv]
+    stdbuf = shutil.which("stdbuf")
+    if stdbuf:
+        argv = [stdbuf, "-oL", *argv]
+    return SolverCommand("liggghts", argv, ("table_shear.txt", "log.liggghts"))
+
+
+def solver_version(engine: str) -> str:
+    """First version line the solver prints (best effort)."""
+    try:
+        out = subprocess.run([find_binary(engine), "-h"], capture_output=True, text=True, timeout=30).stdout
+    except (OSError, subprocess.TimeoutExpired, SolverNotFound):
+        return "unknown"
+    match = re.search(r"LIGGGHTS \(Version ([^)]*)\)", out) or re.search(r"(Yade \S+)", out)
+    return match.group(1) if match else "unknown"
+
+
+def find_errors(*texts: str) -> list[str]:
+    """Solver ERROR lines in the given texts."""
+    return [m.group(0).strip() for text in texts for m in _ERROR.finditer(text)]
+
+
+def execute(run: RunDir, command: SolverCommand, timeout: float,
+            on_poll: Optional[Callable[[], None]] = None, poll_seconds: float = 0.5) -> float:
+    """Run the solver in ``run.path``; return its wall time. Raise SolverFailed on any failure."""
+    stdout_path, stderr_path = run.path / "stdout.txt", run.path / "stderr.txt"
+    run.write_status(state="running", command=command.argv, started=time.time(), reason=None)
+    start = time.perf_counter()
+    with open(stdout_path, "w") as out, open(stderr_path, "w") as err:
+        proc = subprocess.Popen(command.argv, cwd=run.path, stdout=out, stderr=err, stdin=subprocess.DEVNULL)
+        try:
+            while True:
+                try:
+                    proc.wait(timeout=poll_seconds)
+                    break
+                except subprocess.TimeoutExpired:
+                    if on_poll:
+                        on_poll()
+                    if time.perf_counter() - start > timeout:
+                        proc.kill()
+                        proc.wait()
+                        elapsed = time.perf_counter() - start
+                        run.write_status(state="failed", reason=f"timed out after {timeout:g} s",
+                                         solver_seconds=elapsed)
+                        raise SolverFailed(f"{command.engine} timed out after {timeout:g} s", run.path)
+        except KeyboardInterrupt:
+            proc.kill()
+            proc.wait()
+            run.write_status(state="failed", reason="interrupted by the user",
+                             solver_seconds=time.perf_counter() - start)
+            raise
+    elapsed = time.perf_counter() - start
+    if on_poll:
+        on_poll()
+    texts = [stdout_path.read_text(errors="replace"), stderr_path.read_text(errors="replace")]
+    errors = find_errors(*texts)
+    missing = [name for name in command.expected if not (run.path / name).exists()]
+    reason = None
+    if errors:
+        reason = f"solver error: {errors[0]}"
+    elif proc.returncode != 0:
+        reason = f"solver exited with code {proc.returncode}"
+    elif missing:
+        reason = f"expected outputs missing: {', '.join(missing)}"
+    if reason:
+        run.write_status(state="failed", reason=reason, returncode=proc.returncode, solver_seconds=elapsed)
+        raise SolverFailed(f"{command.engine} failed: {reason}", run.path)
+    run.write_status(returncode=0, solver_seconds=elapsed)
+    return elapsed
+
+
+def tail_last_line(path: Path) -> Optional[str]:
+    """The last complete line of a growing text file (None if there is none yet)."""
+    try:
+        with open(path, "rb") as handle:
+            handle.seek(0, os.SEEK_END)
+            size = handle.tell()
+            handle.seek(max(0, size - 4096))
+            lines = handle.read().decode(errors="replace").splitlines()
+    except FileNotFoundError:
+        return None
+    complete = [ln for ln in lines[:-1] if ln.strip()] if lines else []
+    return complete[-1] if complete else None
