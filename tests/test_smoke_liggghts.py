@@ -1,0 +1,111 @@
+"""Physics of the smoke test on the real LIGGGHTS binary (tiny sample)."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from orchestrator.analysis import summarize
+from orchestrator.parsing.liggghts import CANONICAL_COLUMNS
+
+from .conftest import SMOKE, needs_liggghts
+
+pytestmark = [pytest.mark.solver, needs_liggghts]
+
+
+def _shear(run):
+    table = pd.read_csv(run.path / "results.csv")
+    return table, table[table["stage"] == "shear"].reset_index(drop=True)
+
+
+def test_run_directory_tells_what_was_run(smoke_run):
+    status = json.loads((smoke_run.path / "status.json").read_text())
+    assert status["state"] == "finished"
+    assert "3.8.0" in status["solver_version"]
+    assert status["command"][-2:] == ["-in", "in.triaxial"]
+    for name in ("spec.yaml", "plan.json", "in.triaxial", "stdout.txt", "log.liggghts", "results.csv",
+                 "summary.json", "plot.png"):
+        assert (smoke_run.path / name).stat().st_size > 0, name
+
+
+def test_table_has_every_canonical_column(smoke_run):
+    table, shear = _shear(smoke_run)
+    assert list(table.columns) == CANONICAL_COLUMNS
+    assert set(table["stage"]) == {"isotropic", "shear"}
+    assert shear[["q", "p", "porosity", "coordination", "unbalanced"]].notna().all().all()
+
+
+def test_cell_pressure_held_within_5_percent(smoke_run):
+    _, shear = _shear(smoke_run)
+    sigma3 = 1.0e5
+    after = shear[shear["eps_a"] > 0.005]
+    assert len(after) > 10
+    assert (after["sigma_r"] / sigma3 - 1).abs().max() < 0.05
+
+
+def test_q_starts_near_zero_and_rises_to_a_peak(smoke_run):
+    _, shear = _shear(smoke_run)
+    summary = json.loads((smoke_run.path / "summary.json").read_text())
+    assert abs(shear["q"].iloc[0]) < 0.3 * summary["peak_q"]
+    assert summary["peak_q"] > 0.5 * 1.0e5
+    assert shear["q"].iloc[len(shear) // 4] > 0.6 * summary["peak_q"]
+
+
+def test_dense_sample_contracts_then_dilates(smoke_run):
+    _, shear = _shear(smoke_run)
+    i_max = int(shear["eps_v"].idxmax())
+    assert shear["eps_v"].iloc[i_max] > 0
+    assert shear["eps_a"].iloc[i_max] < 0.03
+    assert shear["eps_v"].iloc[-1] < 0
+
+
+def test_peak_friction_angle_in_range_for_mu_0_3(smoke_run):
+    summary = json.loads((smoke_run.path / "summary.json").read_text())
+    assert 15.0 < summary["friction_angle_peak_deg"] < 35.0
+
+
+def test_summary_equals_values_recomputed_from_results_csv(smoke_run):
+    table, shear = _shear(smoke_run)
+    summary = json.loads((smoke_run.path / "summary.json").read_text())
+    assert summarize(table) == pytest.approx(summary, rel=1e-9)
+    i = int(shear["q"].idxmax())
+    s1, s3 = shear["sigma_a"].iloc[i], shear["sigma_r"].iloc[i]
+    assert summary["peak_q"] == pytest.approx(shear["q"].max(), rel=1e-12)
+    assert summary["friction_angle_peak_deg"] == pytest.approx(math.degrees(math.asin((s1 - s3) / (s1 + s3))))
+
+
+def test_definitions_hold_row_by_row(smoke_run):
+    table, _ = _shear(smoke_run)
+    assert np.allclose(table["q"], table["sigma_a"] - table["sigma_r"])
+    assert np.allclose(table["p"], (table["sigma_a"] + 2 * table["sigma_r"]) / 3)
+    # εv = εa + 2εr to first order for a cylinder (exact: 1-(1-εa)(1-εr)^2)
+    assert np.allclose(table["eps_v"], 1 - (1 - table["eps_a"]) * (1 - table["eps_r"]) ** 2)
+    assert np.allclose(table["void_ratio"], table["porosity"] / (1 - table["porosity"]))
+
+
+def test_quasi_static_inertia_number(smoke_run):
+    _, shear = _shear(smoke_run)
+    assert shear["inertia_number"].iloc[2:-2].median() == pytest.approx(1e-3, rel=0.05)
+    assert shear["unbalanced"].median() < 0.05
+
+
+def test_same_spec_and_seed_give_identical_table(smoke_run, tmp_path):
+    from orchestrator.api import run_spec
+
+    again = run_spec(SMOKE, tmp_path, quiet=True)
+    first = pd.read_csv(smoke_run.path / "results.csv")
+    second = pd.read_csv(again.path / "results.csv")
+    pd.testing.assert_frame_equal(first, second)
+
+
+def test_finished_run_is_not_repeated(smoke_run):
+    from orchestrator.api import run_spec
+
+    before = (smoke_run.path / "status.json").stat().st_mtime_ns
+    again = run_spec(SMOKE, smoke_run.path.parent, quiet=True)
+    assert again.path == smoke_run.path
+    assert (smoke_run.path / "status.json").stat().st_mtime_ns == before
