@@ -31,7 +31,7 @@ def fail(key: str, value: object, allowed: str) -> None:
 class Strict(BaseModel):
     """Base of every spec model: frozen, unknown keys forbidden, no type coercion from str."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True, strict=False, validate_default=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True, validate_default=True)
 
 
 class SizeClass(Strict):
@@ -145,7 +145,7 @@ class Generation(Strict):
     """How the loose sample is made and densified."""
 
     method: Literal["radius_growth", "gravity", "file"] = "radius_growth"
-    file: Optional[Path] = None
+    file: Optional[Annotated[Path, Field(strict=False)]] = None
     initial_scale: Annotated[float, Field(gt=0.2, lt=1)] = 0.7
     preparation_friction: Optional[NonNegative] = None
 

@@ -81,11 +81,7 @@ EXPECTED_KEY = {
 # (Strict.model_config has strict=False), so a quoted number or a boolean is coerced to a
 # number although the Strict docstring promises "no type coercion from str". Strict xfail:
 # once spec.py is fixed these XPASS and fail, and the entry should be removed from here.
-KNOWN_UNCAUGHT = {
-    "quoted_number_friction.yaml": "lax mode coerces the string '0.3' to a float",
-    "bool_density.yaml": "lax mode coerces true to 1.0",
-    "bool_count.yaml": "lax mode coerces true to 1 (a one-grain sample)",
-}
+KNOWN_UNCAUGHT: dict[str, str] = {}
 
 BAD_FILES = sorted(p.name for p in BAD_DIR.glob("*.yaml"))
 

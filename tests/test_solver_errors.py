@@ -1,0 +1,52 @@
+"""Solver failures: a missing binary says how to install it; an ERROR line keeps the run dir."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from orchestrator.errors import SolverFailed, SolverNotFound
+from orchestrator.rundir import RunDir
+from orchestrator.runner import execute, liggghts_command
+
+from .conftest import ROOT, SMOKE, needs_liggghts
+
+
+def test_missing_binary_says_how_to_install(tmp_path, monkeypatch):
+    monkeypatch.setenv("CTT_LIGGGHTS", "liggghts-that-does-not-exist")
+    runs = tmp_path / "runs"
+    proc = subprocess.run([sys.executable, "-m", "orchestrator.cli", "run", str(SMOKE), "--runs-dir", str(runs),
+                           "--quiet"], capture_output=True, text=True, cwd=ROOT,
+                          env={**__import__("os").environ, "CTT_LIGGGHTS": "liggghts-that-does-not-exist"})
+    assert proc.returncode == SolverNotFound.exit_code
+    assert "apt-get install -y liggghts" in proc.stderr
+    assert not runs.exists() or not any(runs.iterdir())
+
+
+@needs_liggghts
+@pytest.mark.solver
+def test_solver_error_line_is_raised_and_run_dir_kept(tmp_path):
+    run = RunDir(tmp_path / "broken")
+    run.path.mkdir()
+    (run.path / "in.triaxial").write_text("units si\nthis_is_not_a_command 1 2 3\n")
+    with pytest.raises(SolverFailed) as info:
+        execute(run, liggghts_command("in.triaxial"), timeout=60)
+    assert "ERROR" in str(info.value)
+    assert "this_is_not_a_command" in str(info.value) or "Unknown command" in str(info.value)
+    status = json.loads((run.path / "status.json").read_text())
+    assert status["state"] == "failed" and "ERROR" in status["reason"]
+    assert (run.path / "stdout.txt").exists()
+
+
+@needs_liggghts
+@pytest.mark.solver
+def test_timeout_kills_and_records(tmp_path):
+    run = RunDir(tmp_path / "slow")
+    run.path.mkdir()
+    (run.path / "in.triaxial").write_text("units si\nshell sleep 30\n")
+    with pytest.raises(SolverFailed, match="timed out"):
+        execute(run, liggghts_command("in.triaxial"), timeout=1.0, poll_seconds=0.1)
+    assert json.loads((run.path / "status.json").read_text())["state"] == "failed"
