@@ -29,6 +29,8 @@ GRAVITY_LOOSE_FRACTION = 0.30
 GROWTH_RATE_FACTOR = 10.0
 #: Integral time of the wall servo, in control intervals (removes the lag behind dilation).
 LAME_INTEGRAL_INTERVALS = 10
+#: The Lamé loop gain estimate (M = k/d overestimates the packing stiffness) above which we warn.
+LOOP_GAIN_WARNING = 5.0
 #: The simulation box leaves room for this radial expansion of the lateral wall.
 WALL_MAX_EXPANSION = 0.5
 
@@ -222,8 +224,8 @@ def make_plan(spec: Spec, classes: list[tuple[float, int]] | None = None) -> Pla
     outer = radius0 + b.thickness
     compliance = lame_compliance(radius0, outer, b.youngs_modulus, b.poisson_ratio)
     loop_gain = b.relaxation * compliance * modulus / radius0
-    if loop_gain > 1:
-        notes.append(f"Lamé loop gain λ·C·M/R ≈ {loop_gain:.2f} > 1: the wall may oscillate; "
+    if loop_gain > LOOP_GAIN_WARNING:
+        notes.append(f"Lamé loop gain λ·C·M/R ≈ {loop_gain:.2f} (estimate) is high: the wall may oscillate; "
                      "raise boundary.youngs_modulus or thickness, or lower relaxation")
     platen_gain = b.relaxation * (s.height / 2) / modulus / (control * dt)
 

@@ -1,0 +1,32 @@
+# Two commands do all the set-up on a fresh Debian machine:
+#   make demo   installs everything and runs the default triaxial test (configs/demo.yaml)
+#   make test   installs everything and runs the test suite
+SUDO := $(shell [ "$$(id -u)" = "0" ] || echo sudo)
+PYTHON ?= python3
+PIP := $(PYTHON) -m pip
+
+.PHONY: setup solvers python demo test test-fast bench smoke
+
+solvers:
+	@command -v liggghts >/dev/null 2>&1 || { $(SUDO) apt-get update && DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y liggghts; }
+
+python:
+	$(PIP) install --quiet -e '.[test]'
+
+setup: solvers python
+
+demo: setup
+	ctt run configs/demo.yaml
+
+smoke: setup
+	ctt run configs/smoke.yaml
+
+test: setup
+	$(PYTHON) -m pytest -q
+
+test-fast: python
+	$(PYTHON) -m pytest -q -m "not solver"
+
+bench: setup
+	$(PYTHON) bench/bench_liggghts.py
+	$(PYTHON) bench/bench_parse.py
