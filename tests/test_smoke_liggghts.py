@@ -109,3 +109,20 @@ def test_finished_run_is_not_repeated(smoke_run):
     again = run_spec(SMOKE, smoke_run.path.parent, quiet=True)
     assert again.path == smoke_run.path
     assert (smoke_run.path / "status.json").stat().st_mtime_ns == before
+
+
+def test_particle_and_contact_snapshots_parse(smoke_run):
+    from orchestrator.parsing.liggghts import read_contacts, read_particles
+
+    particles = read_particles(smoke_run.path)
+    contacts = read_contacts(smoke_run.path)
+    plan = json.loads((smoke_run.path / "plan.json").read_text())
+    first = particles[particles["step"] == particles["step"].min()]
+    assert len(first) == plan["n_particles"]
+    assert np.allclose(2 * first["radius"], plan["sizes"][0]["diameter"])
+    assert np.allclose(np.linalg.norm(contacts[["nx", "ny", "nz"]], axis=1), 1.0)
+    # normal + tangential = total contact force
+    total = contacts[["fnx", "fny", "fnz"]].to_numpy() + contacts[["ftx", "fty", "ftz"]].to_numpy()
+    # dumps carry 6 significant digits
+    scale = np.abs(contacts[["fx", "fy", "fz"]].to_numpy()).max()
+    assert np.allclose(total, contacts[["fx", "fy", "fz"]].to_numpy(), rtol=1e-4, atol=1e-5 * scale)

@@ -137,3 +137,23 @@ def parse_run(run_dir: Path) -> pd.DataFrame:
     if not frames:
         raise ParseError(f"{run_dir}: no table rows")
     return pd.concat(frames, ignore_index=True)
+
+
+PARTICLE_COLUMNS = {"x": "x", "y": "y", "z": "z", "radius": "radius", "vx": "vx", "vy": "vy", "vz": "vz",
+                    "fx": "fx", "fy": "fy", "fz": "fz", "omegax": "wx", "omegay": "wy", "omegaz": "wz"}
+
+
+def read_particles(run_dir: Path) -> pd.DataFrame:
+    """Per-particle snapshots: step, id, type, x, y, z, radius, vx.., fx.., wx.. (SI)."""
+    return read_dump(run_dir / "particles.dump", columns=PARTICLE_COLUMNS)
+
+
+def read_contacts(run_dir: Path) -> pd.DataFrame:
+    """Contact snapshots: step, id1, id2, total/normal/tangential force, branch vector and unit normal."""
+    frame = read_dump(run_dir / "contacts.dump", columns=CONTACT_COLUMNS)
+    branch = frame[["x2", "y2", "z2"]].to_numpy() - frame[["x1", "y1", "z1"]].to_numpy()
+    length = np.linalg.norm(branch, axis=1)
+    frame["lx"], frame["ly"], frame["lz"] = branch.T
+    unit = branch / np.where(length > 0, length, 1.0)[:, None]
+    frame["nx"], frame["ny"], frame["nz"] = unit.T
+    return frame.drop(columns=["periodic"])
