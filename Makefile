@@ -16,10 +16,10 @@ python:
 setup: solvers python
 
 demo: setup
-	ctt run configs/demo.yaml
+	$(PYTHON) -m orchestrator.cli run configs/demo.yaml
 
 smoke: setup
-	ctt run configs/smoke.yaml
+	$(PYTHON) -m orchestrator.cli run configs/smoke.yaml
 
 test: setup
 	$(PYTHON) -m pytest -q
