@@ -26,7 +26,7 @@ from .spec import Spec
 #: Loose packing fraction used to size the deposition column for gravity generation.
 GRAVITY_LOOSE_FRACTION = 0.30
 #: Radius growth runs at this multiple of the shear strain rate (in ln-radius per second).
-GROWTH_RATE_FACTOR = 10.0
+GROWTH_RATE_FACTOR = 20.0
 #: Integral time of the wall servo, in control intervals (removes the lag behind dilation).
 LAME_INTEGRAL_INTERVALS = 10
 #: The Lamé loop gain estimate (M = k/d overestimates the packing stiffness) above which we warn.
@@ -241,7 +241,7 @@ def make_plan(spec: Spec, classes: list[tuple[float, int]] | None = None) -> Pla
     scale = s.generation.initial_scale if s.generation.method == "radius_growth" else 1.0
     growth_rate = GROWTH_RATE_FACTOR * strain_rate
     growth_steps = chunks(math.log(1 / scale) / growth_rate / dt) * control if scale < 1 else 0
-    settle_steps = chunks(max(20 * control, 5 * crossing / dt)) * control
+    settle_steps = chunks(max(10 * control, 5 * crossing / dt)) * control
     if gravity:
         settle_steps = chunks(3 * math.sqrt(2 * column / 9.81) / dt) * control
     iso_check = control
