@@ -104,6 +104,8 @@ def run_spec(spec_path: Path, runs_root: Path, *, force: bool = False, quiet: bo
     except CttError as exc:
         run.write_status(state="failed", reason=f"parsing failed: {exc}")
         raise
-    run.write_status(state="finished", reason=None, solver_seconds=solver_seconds,
+    stdout = (run.path / "stdout.txt").read_text(errors="replace")
+    warnings = [line.strip() for line in stdout.splitlines() if line.startswith(("CTT_WARNING", "WARNING"))]
+    run.write_status(state="finished", reason=None, solver_seconds=solver_seconds, warnings=warnings,
                      total_seconds=time.perf_counter() - wall_start)
     return run

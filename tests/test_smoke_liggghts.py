@@ -126,3 +126,9 @@ def test_particle_and_contact_snapshots_parse(smoke_run):
     # dumps carry 6 significant digits
     scale = np.abs(contacts[["fx", "fy", "fz"]].to_numpy()).max()
     assert np.allclose(total, contacts[["fx", "fy", "fz"]].to_numpy(), rtol=1e-4, atol=1e-5 * scale)
+
+
+def test_status_records_solver_warnings(smoke_run):
+    status = json.loads((smoke_run.path / "status.json").read_text())
+    assert isinstance(status["warnings"], list)
+    assert not any("CTT_WARNING" in w for w in status["warnings"])  # the smoke sample converges
