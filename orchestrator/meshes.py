@@ -1,11 +1,4 @@
-"""Wall meshes as ASCII STL text: square platens and the vertical panels of the lateral wall.
-
-The rigid lateral wall is a regular prism of ``n`` flat vertical panels tangent to the
-circle of radius R (the apothem). Panels are wider than the prism side, so they overlap at
-the corners and stay closed while the wall expands (meshes do not touch each other). The
-cross-section is A = n a² tan(π/n) for apothem a; ctt reports the equivalent radius
-sqrt(A/π) as ``wall_radius``.
-"""
+"""Wall meshes as ASCII STL text (the square platens; the lateral wall is a primitive cylinder)."""
 
 from __future__ import annotations
 
@@ -37,32 +30,3 @@ def quad(p0: Vec, p1: Vec, p2: Vec, p3: Vec) -> list[tuple[Vec, Vec, Vec]]:
 def platen_stl(name: str, half: float, z: float) -> str:
     """A horizontal square platen of half-width ``half`` at height ``z``."""
     return stl(name, quad((-half, -half, z), (half, -half, z), (half, half, z), (-half, half, z)))
-
-
-def panel_angle(k: int, n: int) -> float:
-    """Angle of the outward normal of panel ``k`` of ``n``."""
-    return 2 * math.pi * k / n
-
-
-def panel_stl(name: str, k: int, n: int, apothem: float, width: float, z0: float, z1: float) -> str:
-    """Panel ``k`` of ``n``: a vertical rectangle at distance ``apothem`` from the axis."""
-    theta = panel_angle(k, n)
-    cx, cy = apothem * math.cos(theta), apothem * math.sin(theta)
-    tx, ty = -math.sin(theta) * width / 2, math.cos(theta) * width / 2
-    a, b = (cx - tx, cy - ty), (cx + tx, cy + ty)
-    return stl(name, quad((a[0], a[1], z0), (b[0], b[1], z0), (b[0], b[1], z1), (a[0], a[1], z1)))
-
-
-def prism_area(apothem: float, n: int) -> float:
-    """Cross-section area of the regular n-gon with the given apothem."""
-    return n * apothem**2 * math.tan(math.pi / n)
-
-
-def prism_perimeter(apothem: float, n: int) -> float:
-    """Perimeter of the regular n-gon with the given apothem."""
-    return 2 * n * apothem * math.tan(math.pi / n)
-
-
-def apothem_for_radius(radius: float, n: int) -> float:
-    """Apothem whose n-gon has the area of a circle of ``radius``."""
-    return radius * math.sqrt(math.pi / (n * math.tan(math.pi / n)))

@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from ..packing import PackingError, class_counts, particle_count, place_random, read_packing_csv
+from ..packing import PackingError, place_random, read_packing_csv
 from ..plan import Plan, make_plan
 from ..spec import Spec
 
@@ -50,5 +49,3 @@ def prepare(spec: Spec) -> tuple[Plan, PreparedPacking]:
     xyz = place_random(diameters * scale / 2, radius, 0.0, plan.column_height, rng)
     return plan, PreparedPacking(xyz, diameters, type_id, scale)
 
-
-__all__ = ["PreparedPacking", "prepare", "class_counts", "particle_count", "math"]
