@@ -23,7 +23,7 @@ MIN_FIT_POINTS = 3
 
 
 def shear_rows(table: pd.DataFrame) -> pd.DataFrame:
-    """Shear-stage rows with a leading row at εa = 0 taken from the end of consolidation."""
+    """The shear-stage rows, renumbered from 0."""
     return table[table["stage"] == "shear"].reset_index(drop=True)
 
 

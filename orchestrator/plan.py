@@ -94,7 +94,6 @@ class Plan:
     gravity: bool
     # isotropic
     sigma3: float
-    iso_check_steps: int
     iso_max_chunks: int
     # shear
     strain_rate: float
@@ -244,7 +243,6 @@ def make_plan(spec: Spec, classes: list[tuple[float, int]] | None = None) -> Pla
     settle_steps = chunks(max(10 * control, 5 * crossing / dt)) * control
     if gravity:
         settle_steps = chunks(3 * math.sqrt(2 * column / 9.81) / dt) * control
-    iso_check = control
     iso_chunks = chunks(iso.max_steps)
 
     return Plan(
@@ -264,7 +262,7 @@ def make_plan(spec: Spec, classes: list[tuple[float, int]] | None = None) -> Pla
         max_wall_speed=max_speed, max_wall_step=max_speed * control * dt,
         lame_step=b.relaxation * compliance, lame_integral=1.0 / LAME_INTEGRAL_INTERVALS, platen_gain=platen_gain,
         initial_scale=scale, growth_steps=growth_steps, settle_steps=settle_steps, gravity=gravity,
-        sigma3=sigma3, iso_check_steps=iso_check, iso_max_chunks=iso_chunks,
+        sigma3=sigma3, iso_max_chunks=iso_chunks,
         strain_rate=strain_rate, inertia_number=inertia, shear_steps=shear_steps, shear_chunks=shear_chunks,
         output_steps=output_steps, snapshot_steps=snapshot_steps, notes=notes,
     )

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 
@@ -15,12 +16,18 @@ from orchestrator.runner import execute, liggghts_command
 from .conftest import ROOT, SMOKE, needs_liggghts
 
 
-def test_missing_binary_says_how_to_install(tmp_path, monkeypatch):
-    monkeypatch.setenv("CTT_LIGGGHTS", "liggghts-that-does-not-exist")
+def _run_dir_with_deck(path, deck: str) -> RunDir:
+    run = RunDir(path)
+    run.path.mkdir()
+    (run.path / "in.triaxial").write_text(deck)
+    return run
+
+
+def test_missing_binary_says_how_to_install(tmp_path):
     runs = tmp_path / "runs"
     proc = subprocess.run([sys.executable, "-m", "orchestrator.cli", "run", str(SMOKE), "--runs-dir", str(runs),
                            "--quiet"], capture_output=True, text=True, cwd=ROOT,
-                          env={**__import__("os").environ, "CTT_LIGGGHTS": "liggghts-that-does-not-exist"})
+                          env={**os.environ, "CTT_LIGGGHTS": "liggghts-that-does-not-exist"})
     assert proc.returncode == SolverNotFound.exit_code
     assert "apt-get install -y liggghts" in proc.stderr
     assert not runs.exists() or not any(runs.iterdir())
@@ -29,9 +36,7 @@ def test_missing_binary_says_how_to_install(tmp_path, monkeypatch):
 @needs_liggghts
 @pytest.mark.solver
 def test_solver_error_line_is_raised_and_run_dir_kept(tmp_path):
-    run = RunDir(tmp_path / "broken")
-    run.path.mkdir()
-    (run.path / "in.triaxial").write_text("units si\nthis_is_not_a_command 1 2 3\n")
+    run = _run_dir_with_deck(tmp_path / "broken", "units si\nthis_is_not_a_command 1 2 3\n")
     with pytest.raises(SolverFailed) as info:
         execute(run, liggghts_command("in.triaxial"), timeout=60)
     assert "ERROR" in str(info.value)
@@ -44,9 +49,7 @@ def test_solver_error_line_is_raised_and_run_dir_kept(tmp_path):
 @needs_liggghts
 @pytest.mark.solver
 def test_timeout_kills_and_records(tmp_path):
-    run = RunDir(tmp_path / "slow")
-    run.path.mkdir()
-    (run.path / "in.triaxial").write_text("units si\nshell sleep 30\n")
+    run = _run_dir_with_deck(tmp_path / "slow", "units si\nshell sleep 30\n")
     with pytest.raises(SolverFailed, match="timed out"):
         execute(run, liggghts_command("in.triaxial"), timeout=1.0, poll_seconds=0.1)
     assert json.loads((run.path / "status.json").read_text())["state"] == "failed"
