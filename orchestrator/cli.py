@@ -53,6 +53,25 @@ def _cmd_summarize(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_compare(args: argparse.Namespace) -> int:
+    from .compare import build_report
+
+    out = Path(args.out)
+    report = build_report([Path(d) for d in args.run_dirs], [Path(m) for m in args.measured or []], out)
+    for run in report["runs"]:
+        s = run["summary"]
+        print(f"{run['label']}: peak q = {s['peak_q'] / 1e3:.1f} kPa at εa = {100 * s['eps_a_at_peak']:.2f} %, "
+              f"φ_peak = {s['friction_angle_peak_deg']:.1f}°")
+    for m in report["misfit"]:
+        rms = (f"RMS q = {m['rms_q'] / 1e3:.2f} kPa over {m['n_points']} points" if m["n_points"]
+               else "no common strain range")
+        print(f"{m['run']} vs {m['measured']}: {rms}, peak q error = {m['peak_q_error'] / 1e3:+.1f} kPa")
+    for warning in report["warnings"]:
+        print(f"warning: {warning}", file=sys.stderr)
+    print(f"report: {out / 'report.html'}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="ctt", description="Virtual conventional triaxial tests with DEM solvers")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -74,6 +93,12 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("summarize", help="(re)parse a run directory into results.csv, summary.json, plot.png")
     p.add_argument("run_dir")
     p.set_defaults(func=_cmd_summarize)
+    p = sub.add_parser("compare", help="compare runs (and measured lab data) in an HTML report")
+    p.add_argument("run_dirs", nargs="+", metavar="RUN_DIR", help="run directories; the first is the reference")
+    p.add_argument("--measured", action="extend", nargs="+", metavar="FILE.csv",
+                   help="measured lab data (CSV, units in the header) to overlay and fit")
+    p.add_argument("--out", required=True, metavar="DIR", help="directory for report.html and its files")
+    p.set_defaults(func=_cmd_compare)
     return parser
 
 
