@@ -11,15 +11,15 @@ from typing import Callable, Optional
 import pandas as pd
 
 from . import analysis, plots
-from .engines import liggghts
+from .engines import liggghts, yade
 from .engines.common import prepare
 from .errors import CttError, SpecError
 from .packing import PackingError
 from .parsing.liggghts import parse_run
 from .rundir import RunDir, run_dir_for
-from .runner import execute, liggghts_command, solver_version, tail_last_line
+from .runner import SolverCommand, execute, liggghts_command, solver_version, tail_last_line, yade_command
 from .spec import Spec
-from .specio import load_spec, spec_hash, spec_to_dict
+from .specio import _merge, load_spec, parse_spec, spec_hash, spec_to_dict
 
 DEFAULT_TIMEOUT = 6 * 3600.0
 
@@ -41,8 +41,25 @@ def render_spec(spec: Spec, source: str = "<spec>") -> Rendered:
     except PackingError as exc:
         raise SpecError([f"{source}: sample: {exc}"]) from None
     digest = spec_hash(spec)
-    files = liggghts.render(spec_to_dict(spec), plan, packing, digest)
+    renderer = liggghts.render if spec.engine == "liggghts" else yade.render
+    files = renderer(spec_to_dict(spec), plan, packing, digest)
     return Rendered(spec, digest, files, plan)
+
+
+def solver_command(engine: str, np: int = 1) -> SolverCommand:
+    """How to start the spec's engine (SolverNotFound, with an install hint, if it is missing)."""
+    if engine == "liggghts":
+        return liggghts_command(liggghts.DECK, np=np)
+    if np > 1:
+        raise CttError("--np > 1 is for LIGGGHTS (MPI); YADE runs one process")
+    return yade_command(yade.SCRIPT)
+
+
+def with_engine(spec: Spec, engine: Optional[str], source: str) -> Spec:
+    """The spec with its engine replaced (validated again, with the same one-line errors)."""
+    if engine is None or engine == spec.engine:
+        return spec
+    return parse_spec(_merge(spec_to_dict(spec), {"engine": engine}), source)
 
 
 def finish(run: RunDir) -> tuple[pd.DataFrame, dict]:
@@ -81,17 +98,20 @@ def _progress_callback(run: RunDir, target: float, quiet: bool) -> tuple[Optiona
     return poll, bar.close
 
 
-def run_spec(spec_path: Path, runs_root: Path, *, force: bool = False, quiet: bool = False, np: int = 1,
-             timeout: float = DEFAULT_TIMEOUT) -> RunDir:
-    """Validate, render, run and analyse one spec; a finished identical run is reused."""
-    spec = load_spec(spec_path)
+def run_spec(spec_path: Path, runs_root: Path, *, engine: Optional[str] = None, force: bool = False,
+             quiet: bool = False, np: int = 1, timeout: float = DEFAULT_TIMEOUT) -> RunDir:
+    """Validate, render, run and analyse one spec; a finished identical run is reused.
+
+    ``engine`` overrides the spec's engine (the run directory's hash changes with it).
+    """
+    spec = with_engine(load_spec(spec_path), engine, str(spec_path))
     rendered = render_spec(spec, str(spec_path))
-    command = liggghts_command(liggghts.DECK, np=np)  # SolverNotFound before any directory exists
+    command = solver_command(spec.engine, np)  # SolverNotFound before any directory exists
     run = run_dir_for(runs_root, spec.name, rendered.spec_hash)
     if run.is_finished() and not force:
         return run
     run.write_inputs(rendered.files, spec_to_dict(spec))
-    run.write_status(state="running", engine="liggghts", solver_version=solver_version("liggghts"),
+    run.write_status(state="running", engine=spec.engine, solver_version=solver_version(spec.engine),
                      spec_hash=rendered.spec_hash, np=np, created=time.time())
     poll, close = _progress_callback(run, spec.stages.shear.target_axial_strain, quiet)
     wall_start = time.perf_counter()

@@ -60,14 +60,20 @@ def liggghts_command(deck: str, np: int = 1) -> SolverCommand:
     return SolverCommand("liggghts", argv, ("table_shear.txt", "log.liggghts"))
 
 
+def yade_command(script: str) -> SolverCommand:
+    """`yade -n -x script` (no GUI, exit when the script ends)."""
+    return SolverCommand("yade", [find_binary("yade"), "-n", "-x", script], ("table_shear.txt",))
+
+
 def solver_version(engine: str) -> str:
-    """First version line the solver prints (best effort)."""
+    """The solver's version line (best effort)."""
+    flag = "-h" if engine == "liggghts" else "--version"
     try:
-        out = subprocess.run([find_binary(engine), "-h"], capture_output=True, text=True, timeout=30).stdout
+        out = subprocess.run([find_binary(engine), flag], capture_output=True, text=True, timeout=60).stdout
     except (OSError, subprocess.TimeoutExpired, SolverNotFound):
         return "unknown"
-    match = re.search(r"LIGGGHTS \(Version ([^)]*)\)", out) or re.search(r"(Yade \S+)", out)
-    return match.group(1) if match else "unknown"
+    match = re.search(r"LIGGGHTS \(Version ([^)]*)\)", out) or re.search(r"Yade version: (\S+)", out)
+    return (f"YADE {match.group(1)}" if engine == "yade" else match.group(1)) if match else "unknown"
 
 
 def find_errors(*texts: str) -> list[str]:

@@ -232,7 +232,7 @@ class Spec(Strict):
     """A whole conventional triaxial test."""
 
     name: SafeName
-    engine: Literal["liggghts"] = "liggghts"
+    engine: Literal["liggghts", "yade"] = "liggghts"
     seed: Annotated[int, Field(ge=1, le=2**31 - 1)] = 12345
     particles: Particles
     contact: Contact
@@ -256,4 +256,21 @@ class Spec(Strict):
         if self.stages.shear.snapshot_interval < self.stages.shear.output_interval:
             fail("stages.shear.snapshot_interval", self.stages.shear.snapshot_interval,
                  "a strain interval no smaller than stages.shear.output_interval")
+        if self.engine == "yade":
+            _check_yade(self.contact)
         return self
+
+
+def _check_yade(contact: Contact) -> None:
+    """What the YADE mapping (orchestrator.engines.yade) can represent exactly."""
+    if contact.law != "linear":
+        fail("contact.law", contact.law, "'linear' with engine yade (the Hertz-Mindlin mapping is not implemented)")
+    if contact.rolling_friction:
+        fail("contact.rolling_friction", contact.rolling_friction,
+             "0 or absent with engine yade (ViscElPhys has no equivalent of LIGGGHTS' epsd2 rolling model)")
+    for key in ("kn", "ks"):
+        grain = getattr(contact, key)
+        wall = getattr(contact.wall, key) or grain
+        if wall >= 2 * grain:
+            fail(f"contact.wall.{key}", wall, f"less than 2 contact.{key} = {2 * grain:g} with engine yade "
+                 "(ViscElPhys combines the two bodies' stiffnesses in series)")
