@@ -33,14 +33,18 @@ def _cmd_render(args: argparse.Namespace) -> int:
 def _cmd_run(args: argparse.Namespace) -> int:
     from .api import run_spec
 
-    run = run_spec(Path(args.spec), Path(args.runs_dir), force=args.force, quiet=args.quiet, np=args.np,
-                   timeout=args.timeout)
-    summary = json.loads((run.path / "summary.json").read_text())
-    print(f"run directory: {run.path}")
-    print(f"  peak q = {summary['peak_q'] / 1e3:.1f} kPa at εa = {100 * summary['eps_a_at_peak']:.2f} %, "
-          f"φ_peak = {summary['friction_angle_peak_deg']:.1f}°, E_initial = {summary['youngs_modulus_initial'] / 1e6:.1f} MPa")
-    print(f"  summary: {run.path / 'summary.json'}")
-    print(f"  plot:    {run.path / 'plot.png'}")
+    engines = ["liggghts", "yade"] if args.engine == "both" else [args.engine]
+    for engine in engines:
+        run = run_spec(Path(args.spec), Path(args.runs_dir), engine=engine, force=args.force, quiet=args.quiet,
+                       np=args.np, timeout=args.timeout)
+        summary = json.loads((run.path / "summary.json").read_text())
+        status = json.loads((run.path / "status.json").read_text())
+        print(f"run directory: {run.path} ({status.get('engine')}, {status.get('solver_version')})")
+        print(f"  peak q = {summary['peak_q'] / 1e3:.1f} kPa at εa = {100 * summary['eps_a_at_peak']:.2f} %, "
+              f"φ_peak = {summary['friction_angle_peak_deg']:.1f}°, "
+              f"E_initial = {summary['youngs_modulus_initial'] / 1e6:.1f} MPa")
+        print(f"  summary: {run.path / 'summary.json'}")
+        print(f"  plot:    {run.path / 'plot.png'}")
     return 0
 
 
@@ -87,6 +91,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--runs-dir", default="runs")
     p.add_argument("--force", action="store_true", help="rerun even if an identical run finished")
     p.add_argument("--quiet", action="store_true", help="no progress bar (CI)")
+    p.add_argument("--engine", choices=["liggghts", "yade", "both"], default=None,
+                   help="override the spec's engine (both: one run per engine)")
     p.add_argument("--np", type=int, default=1, help="MPI ranks for LIGGGHTS")
     p.add_argument("--timeout", type=float, default=6 * 3600.0, help="seconds before the solver is killed")
     p.set_defaults(func=_cmd_run)

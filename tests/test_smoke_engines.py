@@ -1,4 +1,4 @@
-"""Physics of the smoke test on the real LIGGGHTS binary (tiny sample)."""
+"""Physics of the smoke test on the real solvers (tiny sample), the same checks for each engine."""
 
 from __future__ import annotations
 
@@ -12,9 +12,9 @@ import pytest
 from orchestrator.analysis import summarize
 from orchestrator.parsing.liggghts import CANONICAL_COLUMNS
 
-from .conftest import SMOKE, needs_liggghts
+from .conftest import SMOKE
 
-pytestmark = [pytest.mark.solver, needs_liggghts]
+pytestmark = [pytest.mark.solver]
 
 
 def _shear(run):
@@ -22,55 +22,61 @@ def _shear(run):
     return table, table[table["stage"] == "shear"].reset_index(drop=True)
 
 
-def test_run_directory_tells_what_was_run(smoke_run):
-    status = json.loads((smoke_run.path / "status.json").read_text())
+EXPECTED = {
+    "liggghts": ("3.8.0", ["-in", "in.triaxial"], ("in.triaxial", "log.liggghts")),
+    "yade": ("YADE 2023", ["-x", "triaxial.py"], ("triaxial.py", "params.json")),
+}
+
+
+def test_run_directory_tells_what_was_run(engine_run):
+    status = json.loads((engine_run.path / "status.json").read_text())
+    version, argv_tail, inputs = EXPECTED[status["engine"]]
     assert status["state"] == "finished"
-    assert "3.8.0" in status["solver_version"]
-    assert status["command"][-2:] == ["-in", "in.triaxial"]
-    for name in ("spec.yaml", "plan.json", "in.triaxial", "stdout.txt", "log.liggghts", "results.csv",
-                 "summary.json", "plot.png"):
-        assert (smoke_run.path / name).stat().st_size > 0, name
+    assert version in status["solver_version"]
+    assert status["command"][-2:] == argv_tail
+    for name in ("spec.yaml", "plan.json", "stdout.txt", "results.csv", "summary.json", "plot.png", *inputs):
+        assert (engine_run.path / name).stat().st_size > 0, name
 
 
-def test_table_has_every_canonical_column(smoke_run):
-    table, shear = _shear(smoke_run)
+def test_table_has_every_canonical_column(engine_run):
+    table, shear = _shear(engine_run)
     assert list(table.columns) == CANONICAL_COLUMNS
     assert set(table["stage"]) == {"isotropic", "shear"}
     assert shear[["q", "p", "porosity", "coordination", "unbalanced"]].notna().all().all()
 
 
-def test_cell_pressure_held_within_5_percent(smoke_run):
-    _, shear = _shear(smoke_run)
+def test_cell_pressure_held_within_5_percent(engine_run):
+    _, shear = _shear(engine_run)
     sigma3 = 1.0e5
     after = shear[shear["eps_a"] > 0.005]
     assert len(after) > 10
     assert (after["sigma_r"] / sigma3 - 1).abs().max() < 0.05
 
 
-def test_q_starts_near_zero_and_rises_to_a_peak(smoke_run):
-    _, shear = _shear(smoke_run)
-    summary = json.loads((smoke_run.path / "summary.json").read_text())
+def test_q_starts_near_zero_and_rises_to_a_peak(engine_run):
+    _, shear = _shear(engine_run)
+    summary = json.loads((engine_run.path / "summary.json").read_text())
     assert abs(shear["q"].iloc[0]) < 0.3 * summary["peak_q"]
     assert summary["peak_q"] > 0.5 * 1.0e5
     assert shear["q"].iloc[len(shear) // 4] > 0.6 * summary["peak_q"]
 
 
-def test_dense_sample_contracts_then_dilates(smoke_run):
-    _, shear = _shear(smoke_run)
+def test_dense_sample_contracts_then_dilates(engine_run):
+    _, shear = _shear(engine_run)
     i_max = int(shear["eps_v"].idxmax())
     assert shear["eps_v"].iloc[i_max] > 0
     assert shear["eps_a"].iloc[i_max] < 0.03
     assert shear["eps_v"].iloc[-1] < 0
 
 
-def test_peak_friction_angle_in_range_for_mu_0_3(smoke_run):
-    summary = json.loads((smoke_run.path / "summary.json").read_text())
+def test_peak_friction_angle_in_range_for_mu_0_3(engine_run):
+    summary = json.loads((engine_run.path / "summary.json").read_text())
     assert 15.0 < summary["friction_angle_peak_deg"] < 35.0
 
 
-def test_summary_equals_values_recomputed_from_results_csv(smoke_run):
-    table, shear = _shear(smoke_run)
-    summary = json.loads((smoke_run.path / "summary.json").read_text())
+def test_summary_equals_values_recomputed_from_results_csv(engine_run):
+    table, shear = _shear(engine_run)
+    summary = json.loads((engine_run.path / "summary.json").read_text())
     assert summarize(table) == pytest.approx(summary, rel=1e-9)
     i = int(shear["q"].idxmax())
     s1, s3 = shear["sigma_a"].iloc[i], shear["sigma_r"].iloc[i]
@@ -78,8 +84,8 @@ def test_summary_equals_values_recomputed_from_results_csv(smoke_run):
     assert summary["friction_angle_peak_deg"] == pytest.approx(math.degrees(math.asin((s1 - s3) / (s1 + s3))))
 
 
-def test_definitions_hold_row_by_row(smoke_run):
-    table, _ = _shear(smoke_run)
+def test_definitions_hold_row_by_row(engine_run):
+    table, _ = _shear(engine_run)
     assert np.allclose(table["q"], table["sigma_a"] - table["sigma_r"])
     assert np.allclose(table["p"], (table["sigma_a"] + 2 * table["sigma_r"]) / 3)
     # εv = εa + 2εr to first order for a cylinder (exact: 1-(1-εa)(1-εr)^2)
@@ -87,36 +93,38 @@ def test_definitions_hold_row_by_row(smoke_run):
     assert np.allclose(table["void_ratio"], table["porosity"] / (1 - table["porosity"]))
 
 
-def test_quasi_static_inertia_number(smoke_run):
-    _, shear = _shear(smoke_run)
+def test_quasi_static_inertia_number(engine_run):
+    _, shear = _shear(engine_run)
     assert shear["inertia_number"].iloc[2:-2].median() == pytest.approx(1e-3, rel=0.05)
     assert shear["unbalanced"].median() < 0.05
 
 
-def test_same_spec_and_seed_give_identical_table(smoke_run, tmp_path):
+def test_same_spec_and_seed_give_identical_table(engine_run, tmp_path):
     from orchestrator.api import run_spec
 
-    again = run_spec(SMOKE, tmp_path, quiet=True)
-    first = pd.read_csv(smoke_run.path / "results.csv")
+    engine = json.loads((engine_run.path / "status.json").read_text())["engine"]
+    again = run_spec(SMOKE, tmp_path, engine=engine, quiet=True)
+    first = pd.read_csv(engine_run.path / "results.csv")
     second = pd.read_csv(again.path / "results.csv")
     pd.testing.assert_frame_equal(first, second)
 
 
-def test_finished_run_is_not_repeated(smoke_run):
+def test_finished_run_is_not_repeated(engine_run):
     from orchestrator.api import run_spec
 
-    before = (smoke_run.path / "status.json").stat().st_mtime_ns
-    again = run_spec(SMOKE, smoke_run.path.parent, quiet=True)
-    assert again.path == smoke_run.path
-    assert (smoke_run.path / "status.json").stat().st_mtime_ns == before
+    before = (engine_run.path / "status.json").stat().st_mtime_ns
+    engine = json.loads((engine_run.path / "status.json").read_text())["engine"]
+    again = run_spec(SMOKE, engine_run.path.parent, engine=engine, quiet=True)
+    assert again.path == engine_run.path
+    assert (engine_run.path / "status.json").stat().st_mtime_ns == before
 
 
-def test_particle_and_contact_snapshots_parse(smoke_run):
+def test_particle_and_contact_snapshots_parse(engine_run):
     from orchestrator.parsing.liggghts import read_contacts, read_particles
 
-    particles = read_particles(smoke_run.path)
-    contacts = read_contacts(smoke_run.path)
-    plan = json.loads((smoke_run.path / "plan.json").read_text())
+    particles = read_particles(engine_run.path)
+    contacts = read_contacts(engine_run.path)
+    plan = json.loads((engine_run.path / "plan.json").read_text())
     first = particles[particles["step"] == particles["step"].min()]
     assert len(first) == plan["n_particles"]
     assert np.allclose(2 * first["radius"], plan["sizes"][0]["diameter"])
@@ -128,7 +136,7 @@ def test_particle_and_contact_snapshots_parse(smoke_run):
     assert np.allclose(total, contacts[["fx", "fy", "fz"]].to_numpy(), rtol=1e-4, atol=1e-5 * scale)
 
 
-def test_status_records_solver_warnings(smoke_run):
-    status = json.loads((smoke_run.path / "status.json").read_text())
+def test_status_records_solver_warnings(engine_run):
+    status = json.loads((engine_run.path / "status.json").read_text())
     assert isinstance(status["warnings"], list)
     assert not any("CTT_WARNING" in w for w in status["warnings"])  # the smoke sample converges

@@ -53,7 +53,8 @@ def read_raw_table(path: Path) -> pd.DataFrame:
             warnings.warn(f"{path}: dropping incomplete line {line[:60]!r}", TruncatedDumpWarning, stacklevel=2)
             continue
         rows.append([float(v) for v in parts])
-    return pd.DataFrame(rows, columns=RAW_COLUMNS)
+    # the row at the start of a stage may be written twice (reference row + periodic output)
+    return pd.DataFrame(rows, columns=RAW_COLUMNS).drop_duplicates("step", keep="first").reset_index(drop=True)
 
 
 def shear_reference(run_dir: Path) -> tuple[float, float]:
