@@ -1,0 +1,133 @@
+"""The YADE engine: contact mapping checked on real YADE interactions, errors surfaced like LIGGGHTS'."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+
+import numpy as np
+import pytest
+
+from orchestrator.api import render_spec, with_engine
+from orchestrator.engines import yade as yade_engine
+from orchestrator.errors import SolverFailed, SpecError
+from orchestrator.rundir import RunDir
+from orchestrator.runner import execute, find_binary, yade_command
+from orchestrator.specio import load_spec, parse_spec, spec_to_dict
+
+from .conftest import SMOKE, needs_yade
+
+# Builds two grains of class 0 and one grain against a platen from params.json, takes one step and
+# prints the interaction physics YADE made: the stiffness, damping and friction actually used.
+PROBE = r'''
+import json, math
+from yade import *
+from yade import utils
+P = json.load(open("params.json"))
+mats = [O.materials.append(ViscElMat(kn=m["kn"], ks=m["ks"], cn=m["cn"], cs=m["cs"], density=P["density"],
+                                     frictionAngle=0.0)) for m in P["materials"]]
+r = P["grains"][0][3] / P["initial_scale"]
+a = O.bodies.append(utils.sphere((0, 0, 10 * r), r, material=mats[0]))
+b = O.bodies.append(utils.sphere((0, 0, 12 * r - 1e-3 * r), r, material=mats[0]))
+c = O.bodies.append(utils.sphere((0, 0, r - 1e-3 * r), r, material=mats[0]))
+w = O.bodies.append(utils.wall((0, 0, 0), axis=2, sense=1, material=mats[-1]))
+ip2 = Ip2_ViscElMat_ViscElMat_ViscElPhys()
+ip2.frictAngle = MatchMaker(matches=[(int(i), int(j), float(phi)) for i, j, phi in P["friction"]])
+O.engines = [ForceResetter(), InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Wall_Aabb()]),
+             InteractionLoop([Ig2_Sphere_Sphere_ScGeom(), Ig2_Wall_Sphere_ScGeom()], [ip2],
+                             [Law2_ScGeom_ViscElPhys_Basic()]), NewtonIntegrator(damping=0)]
+O.dt = P["timestep"]
+O.step()
+out = {}
+for i in O.interactions:
+    kind = "grain_wall" if w in (i.id1, i.id2) else "grain_grain"
+    out[kind] = dict(kn=i.phys.kn, ks=i.phys.ks, cn=i.phys.cn, cs=i.phys.cs, mu=i.phys.tangensOfFrictionAngle)
+print("PROBE " + json.dumps(out))
+'''
+
+
+def _yade_spec():
+    return with_engine(load_spec(SMOKE), "yade", str(SMOKE))
+
+
+@needs_yade
+@pytest.mark.solver
+def test_linear_law_maps_to_exact_stiffness_damping_and_friction_in_yade(tmp_path):
+    rendered = render_spec(_yade_spec(), str(SMOKE))
+    (tmp_path / "params.json").write_text(rendered.files["params.json"])
+    (tmp_path / "probe.py").write_text(PROBE)
+    out = subprocess.run([find_binary("yade"), "-n", "-x", "probe.py"], cwd=tmp_path, capture_output=True, text=True,
+                         timeout=120).stdout
+    line = next(ln for ln in out.splitlines() if ln.startswith("PROBE "))
+    got = json.loads(line[len("PROBE "):])
+    plan = rendered.plan
+    n = plan.n_types
+    kn, kt = np.reshape(plan.kn, (n, n)), np.reshape(plan.kt, (n, n))
+    gn, gt = np.reshape(plan.gamman, (n, n)), np.reshape(plan.gammat, (n, n))
+    mu = np.reshape(plan.friction, (n, n))
+    for kind, (i, j) in {"grain_grain": (0, 0), "grain_wall": (0, n - 1)}.items():
+        phys = got[kind]
+        assert phys["kn"] == pytest.approx(kn[i, j], rel=1e-9), kind
+        assert phys["ks"] == pytest.approx(kt[i, j], rel=1e-9), kind
+        assert phys["cn"] == pytest.approx(gn[i, j], rel=1e-9), kind
+        assert phys["cs"] == pytest.approx(gt[i, j], rel=1e-9), kind
+        assert phys["mu"] == pytest.approx(mu[i, j], rel=1e-9, abs=1e-12), kind
+
+
+def test_series_partner_inverts_the_series_rule():
+    x = yade_engine.series_partner(3.0, 10.0)
+    assert 10.0 * x / (10.0 + x) == pytest.approx(3.0)
+    with pytest.raises(ValueError):
+        yade_engine.series_partner(10.0, 10.0)
+
+
+def test_equal_area_factor_gives_the_polygon_area():
+    n = yade_engine.WALL_PANELS
+    apothem = 0.006
+    polygon_area = n * apothem**2 * math.tan(math.pi / n)
+    radius = yade_engine.equal_area_factor() * apothem
+    assert math.pi * radius**2 == pytest.approx(polygon_area, rel=1e-12)
+    assert 2 * math.pi * radius / (2 * n * apothem * math.tan(math.pi / n)) == pytest.approx(1.0, abs=1e-3)
+
+
+def test_params_are_plain_data_and_the_script_contains_no_spec_values():
+    spec = _yade_spec()
+    files = render_spec(spec, str(SMOKE)).files
+    params = json.loads(files["params.json"])
+    assert len(params["grains"]) == params["n_particles"]
+    assert params["timestep"] == pytest.approx(json.loads(files["plan.json"])["timestep"])
+    script = files["triaxial.py"]
+    for value in (repr(params["sigma3"]), repr(params["timestep"]), repr(spec.contact.kn)):
+        assert value not in script
+
+
+@pytest.mark.parametrize("update, key", [
+    ({"contact": {"law": "hertz", "kn": None, "ks": None, "youngs_modulus": 7e10, "poisson_ratio": 0.3}},
+     "contact.law"),
+    ({"contact": {"rolling_friction": 0.1}}, "contact.rolling_friction"),
+    ({"contact": {"wall": {"kn": 3.0e5}}}, "contact.wall.kn"),
+])
+def test_what_yade_cannot_represent_is_a_spec_error(update, key):
+    from orchestrator.specio import _merge
+
+    data = _merge(spec_to_dict(_yade_spec()), update)
+    with pytest.raises(SpecError) as info:
+        parse_spec(data, "x.yaml")
+    assert f"x.yaml: {key} = " in str(info.value)
+
+
+@needs_yade
+@pytest.mark.solver
+def test_python_exception_in_yade_is_raised_and_run_dir_kept(tmp_path):
+    run = RunDir(tmp_path / "broken")
+    run.path.mkdir()
+    (run.path / yade_engine.SCRIPT).write_text(
+        "import sys\nprint('CTT_STAGE generation')\n" + render_spec(_yade_spec(), str(SMOKE)).files["triaxial.py"])
+    (run.path / "params.json").write_text("{\"timestep\": 1e-6}\n")  # missing keys: KeyError inside YADE
+    with pytest.raises(SolverFailed) as info:
+        execute(run, yade_command(yade_engine.SCRIPT), timeout=120)
+    assert "ERROR: YADE script failed: KeyError" in str(info.value)
+    status = json.loads((run.path / "status.json").read_text())
+    assert status["state"] == "failed" and "KeyError" in status["reason"]
+    assert "Traceback" in (run.path / "stderr.txt").read_text()
