@@ -48,6 +48,8 @@ def read_raw_table(path: Path) -> pd.DataFrame:
     lines = path.read_text().splitlines()
     rows = []
     for line in lines[1:]:
+        if line.startswith("#"):
+            continue
         parts = line.split()
         if len(parts) != len(RAW_COLUMNS):
             warnings.warn(f"{path}: dropping incomplete line {line[:60]!r}", TruncatedDumpWarning, stacklevel=2)
