@@ -7,8 +7,12 @@ PIP := $(PYTHON) -m pip
 
 .PHONY: setup solvers python demo test test-fast bench smoke
 
+# Both DEM engines from Debian: LIGGGHTS (liggghts -in deck) and YADE (yade -n -x script.py).
+SOLVER_PACKAGES := liggghts yade
+
 solvers:
-	@command -v liggghts >/dev/null 2>&1 || { $(SUDO) apt-get update && DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y liggghts; }
+	@missing=""; for p in $(SOLVER_PACKAGES); do command -v $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
+	if [ -n "$$missing" ]; then $(SUDO) apt-get update && DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y $$missing; fi
 
 python:
 	$(PIP) install --quiet -e '.[test]'
@@ -29,4 +33,4 @@ test-fast: python
 
 bench: setup
 	$(PYTHON) bench/bench_liggghts.py
-	$(PYTHON) bench/bench_parse.py
+	$(PYTHON) bench/bench_yade.py

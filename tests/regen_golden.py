@@ -1,28 +1,35 @@
-"""Regenerate the golden rendered decks on purpose: python -m tests.regen_golden"""
+"""Regenerate the golden rendered inputs on purpose: python -m tests.regen_golden"""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from orchestrator.api import render_spec
+from orchestrator.api import render_spec, with_engine
 from orchestrator.specio import load_spec
 
 ROOT = Path(__file__).resolve().parent.parent
 GOLDEN = Path(__file__).resolve().parent / "golden"
-CASES = {"smoke": ROOT / "configs" / "smoke.yaml"}
-COMPARED = ("in.triaxial", "plan.json", "particles.data", "top.stl", "bot.stl")
+SMOKE = ROOT / "configs" / "smoke.yaml"
+#: case -> (config, engine)
+CASES = {"smoke": (SMOKE, "liggghts"), "smoke_yade": (SMOKE, "yade")}
+COMPARED = {
+    "liggghts": ("in.triaxial", "plan.json", "particles.data", "top.stl", "bot.stl"),
+    "yade": ("triaxial.py", "params.json", "plan.json"),
+}
 
 
-def rendered_files(config: Path) -> dict[str, str]:
-    files = render_spec(load_spec(config), str(config)).files
-    return {name: files[name] for name in COMPARED}
+def rendered_files(case: str) -> dict[str, str]:
+    config, engine = CASES[case]
+    spec = with_engine(load_spec(config), engine, str(config))
+    files = render_spec(spec, str(config)).files
+    return {name: files[name] for name in COMPARED[engine]}
 
 
 def main() -> None:
-    for case, config in CASES.items():
+    for case in CASES:
         out = GOLDEN / case
         out.mkdir(parents=True, exist_ok=True)
-        for name, text in rendered_files(config).items():
+        for name, text in rendered_files(case).items():
             (out / name).write_text(text)
         print(f"wrote {out}")
 

@@ -9,14 +9,14 @@ from .regen_golden import CASES, GOLDEN, rendered_files
 
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_render_matches_golden(case):
-    for name, text in rendered_files(CASES[case]).items():
+    for name, text in rendered_files(case).items():
         expected = (GOLDEN / case / name).read_text()
         assert text == expected, f"{case}/{name} differs from golden: rerun python -m tests.regen_golden if intended"
 
 
 def test_render_is_pure_and_deterministic():
-    first = rendered_files(CASES["smoke"])
-    second = rendered_files(CASES["smoke"])
+    first = rendered_files("smoke")
+    second = rendered_files("smoke")
     assert first == second
 
 

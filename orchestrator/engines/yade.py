@@ -127,6 +127,8 @@ def params(spec_dict: dict[str, Any], plan: Plan, packing: PreparedPacking, spec
                    for (x, y, z), d, t in zip(packing.xyz, packing.diameter, packing.type_id)],
         "initial_scale": packing.scale,
         "materials": mats["materials"], "damping_mismatch": mats["damping_mismatch"],
+        # YADE's local non-viscous damping stays off: the contact dashpots carry LIGGGHTS' damping
+        "newton_damping": 0.0,
         "friction_prep": friction_pairs(plan.friction_prep, plan.n_types),
         "friction": friction_pairs(plan.friction, plan.n_types),
         "radius0": plan.radius0, "column_height": plan.column_height,

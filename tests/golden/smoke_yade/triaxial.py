@@ -1,0 +1,375 @@
+# ctt smoke (be68ee3e): conventional triaxial test for YADE, rendered by ctt -- re-render, do not edit.
+# Run with: yade -n -x triaxial.py   (YADE's own Python; every number is read from params.json).
+# Stages: generation -> servo-controlled isotropic compression -> strain-controlled shear.
+# Outputs use the file formats of ctt's LIGGGHTS deck, so one parser reads both engines:
+# table_isotropic.txt / table_shear.txt (raw forces and geometry), LAMMPS-style dumps, CTT_* markers.
+import json
+import math
+import os
+import sys
+import traceback
+
+from yade import *  # noqa: F401,F403  (O, engines, utils are also builtins under `yade -x`)
+from yade import utils
+
+RAW_COLUMNS = "step z_top z_bottom wall_radius force_top force_bottom force_radial contact_ends force_sq_sum kinetic_energy"
+PARTICLE_HEADER = "id type x y z radius vx vy vz fx fy fz omegax omegay omegaz"
+CONTACT_HEADER = " ".join("c_pgs[%d]" % i for i in range(1, 19))
+FORCE_HEADER = "c_pgs[10] c_pgs[11] c_pgs[12]"
+
+
+def say(text):
+    print(text)
+    sys.stdout.flush()
+
+
+# ---------------------------------------------------------------- scene
+def setup():
+    """Read the parameters and build the scene (module globals, used by the functions below)."""
+    global P, DT, N, CONTROL, SAMPLE, SIGMA3, PANELS, FACTOR, THICK
+    global MATS, BOTTOM, TOP, PANEL_IDS, NORMALS, SAMPLER, LAME
+    P = json.load(open("params.json"))
+    DT = P["timestep"]
+    N = len(P["grains"])
+    CONTROL = P["control_interval"]
+    SAMPLE = P["sample_every"]
+    SIGMA3 = P["sigma3"]
+    PANELS = P["wall_panels"]
+    FACTOR = P["equal_area_factor"]
+    THICK = P["panel_thickness"]
+    MATS, BOTTOM, TOP, PANEL_IDS, NORMALS = build()
+    SAMPLER = Sampler()
+    LAME = LameWall()
+
+
+def build():
+    mats = [O.materials.append(ViscElMat(kn=m["kn"], ks=m["ks"], cn=m["cn"], cs=m["cs"], density=P["density"],
+                                         frictionAngle=0.0)) for m in P["materials"]]
+    wall_mat = mats[-1]
+    for x, y, z, r, cls in P["grains"]:
+        O.bodies.append(utils.sphere((x, y, z), r, material=mats[cls]))
+    bottom = O.bodies.append(utils.wall((0, 0, 0), axis=2, sense=1, material=wall_mat))
+    top = O.bodies.append(utils.wall((0, 0, P["column_height"]), axis=2, sense=-1, material=wall_mat))
+    a0 = P["radius0"]
+    half_width = a0 * math.tan(math.pi / PANELS) * 1.6  # overlapping panels stay closed as the wall moves out
+    zc = P["panel_z0"] + 0.5 * P["panel_height"]
+    panels, normals = [], []
+    for i in range(PANELS):
+        theta = 2 * math.pi * i / PANELS
+        n = (math.cos(theta), math.sin(theta))
+        centre = ((a0 + 0.5 * THICK) * n[0], (a0 + 0.5 * THICK) * n[1], zc)
+        panels.append(O.bodies.append(utils.box(centre, (0.5 * THICK, half_width, 0.5 * P["panel_height"]),
+                                                orientation=Quaternion((0, 0, 1), theta), fixed=True,
+                                                material=wall_mat)))
+        normals.append(n)
+    O.engines = [
+        ForceResetter(),
+        InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Wall_Aabb(), Bo1_Box_Aabb()], verletDist=P["verlet_distance"]),
+        InteractionLoop([Ig2_Sphere_Sphere_ScGeom(), Ig2_Wall_Sphere_ScGeom(), Ig2_Box_Sphere_ScGeom()],
+                        [Ip2_ViscElMat_ViscElMat_ViscElPhys(label="ip2")],
+                        [Law2_ScGeom_ViscElPhys_Basic()]),
+        NewtonIntegrator(damping=P["newton_damping"], label="newton"),
+        PyRunner(iterPeriod=SAMPLE, command="SAMPLER.sample()", label="sampler"),
+    ]
+    O.dt = DT
+    return mats, bottom, top, panels, normals
+
+
+
+def set_friction(pairs):
+    """New contacts via the MatchMaker; existing contacts updated in place."""
+    ip2.frictAngle = MatchMaker(matches=[(int(i), int(j), float(phi)) for i, j, phi in pairs])
+    lookup = {}
+    for i, j, phi in pairs:
+        lookup[(int(i), int(j))] = lookup[(int(j), int(i))] = math.tan(phi)
+    for inter in O.interactions:
+        if inter.isReal:
+            key = (O.bodies[inter.id1].material.id, O.bodies[inter.id2].material.id)
+            inter.phys.tangensOfFrictionAngle = lookup[key]
+
+
+# ---------------------------------------------------------------- measurements
+def apothem():
+    p = O.bodies[PANEL_IDS[0]].state.pos
+    return p[0] * NORMALS[0][0] + p[1] * NORMALS[0][1] - 0.5 * THICK
+
+
+def radius():
+    """Equal-area radius of the polygonal wall (its volume is pi R^2 h exactly)."""
+    return FACTOR * apothem()
+
+
+def z_top():
+    return O.bodies[TOP].state.pos[2]
+
+
+def z_bottom():
+    return O.bodies[BOTTOM].state.pos[2]
+
+
+def platen_forces():
+    """(force pushing the top platen up, force pushing the bottom platen down), N."""
+    return O.forces.f(TOP)[2], -O.forces.f(BOTTOM)[2]
+
+
+def radial_force():
+    total = 0.0
+    for body, n in zip(PANEL_IDS, NORMALS):
+        f = O.forces.f(body)
+        total += f[0] * n[0] + f[1] * n[1]
+    return total
+
+
+def grain_contacts():
+    count = 0
+    for inter in O.interactions:
+        if inter.isReal and inter.id1 < N and inter.id2 < N:
+            count += 1
+    return count
+
+
+def force_sq_sum():
+    return sum(O.forces.f(i).squaredNorm() for i in range(N))
+
+
+def kinetic_energy():
+    return sum(0.5 * O.bodies[i].state.mass * O.bodies[i].state.vel.squaredNorm() for i in range(N))
+
+
+class Sampler(object):
+    """Forces sampled every SAMPLE steps; window means over the last control interval."""
+
+    def __init__(self):
+        self.window = max(1, CONTROL // SAMPLE)
+        self.top, self.bot, self.rad = [], [], []
+        self.servo = False
+
+    def sample(self):
+        r, h = radius(), z_top() - z_bottom()
+        area = math.pi * r * r
+        ftop, fbot = platen_forces()
+        for store, value in ((self.top, ftop / area), (self.bot, fbot / area),
+                             (self.rad, radial_force() / (2 * math.pi * r * h))):
+            store.append(value)
+            if len(store) > self.window:
+                del store[0]
+        if self.servo:
+            set_platen_velocity(clamp(P["platen_gain"] * (self.mean(self.top) - SIGMA3), P["max_wall_speed"]),
+                                -clamp(P["platen_gain"] * (self.mean(self.bot) - SIGMA3), P["max_wall_speed"]))
+
+    @staticmethod
+    def mean(values):
+        return sum(values) / len(values) if values else 0.0
+
+
+
+def clamp(value, cap):
+    return max(-cap, min(cap, value))
+
+
+def set_platen_velocity(v_top, v_bottom):
+    O.bodies[TOP].state.vel = Vector3(0, 0, v_top)
+    O.bodies[BOTTOM].state.vel = Vector3(0, 0, v_bottom)
+
+
+class LameWall(object):
+    """The Lamé rule of ctt's plan: dR = clamp(lame_step (perr + lame_integral sum perr), max_wall_step)
+    per control interval, applied as a constant radial panel speed over the next interval."""
+
+    def __init__(self):
+        self.error_sum = 0.0
+
+    def update(self):
+        error = SAMPLER.mean(SAMPLER.rad) - SIGMA3
+        self.error_sum += error
+        step = clamp(P["lame_step"] * (error + P["lame_integral"] * self.error_sum), P["max_wall_step"])
+        speed = step / FACTOR / (CONTROL * DT)
+        for body, n in zip(PANEL_IDS, NORMALS):
+            O.bodies[body].state.vel = Vector3(speed * n[0], speed * n[1], 0)
+
+
+
+# ---------------------------------------------------------------- outputs
+class Table(object):
+    def __init__(self, path):
+        self.handle = open(path, "w", buffering=1)
+        self.handle.write(RAW_COLUMNS + "\n")
+
+    def row(self):
+        ftop, fbot = platen_forces()
+        values = [O.iter, z_top(), z_bottom(), radius(), ftop, fbot, radial_force(), 2 * grain_contacts(),
+                  force_sq_sum(), kinetic_energy()]
+        self.handle.write("%d " % values[0] + " ".join("%.15g" % v for v in values[1:]) + "\n")
+
+    def close(self):
+        self.handle.close()
+
+
+def dump_header(handle, count, columns, local=False):
+    box = P["box"]
+    handle.write("ITEM: TIMESTEP\n%d\nITEM: NUMBER OF %s\n%d\nITEM: BOX BOUNDS ff ff ff\n" %
+                 (O.iter, "ENTRIES" if local else "ATOMS", count))
+    handle.write("%.9g %.9g\n%.9g %.9g\n%.9g %.9g\n" % tuple(box))
+    handle.write("ITEM: %s %s\n" % ("ENTRIES" if local else "ATOMS", columns))
+
+
+def write_particles(handle, columns="full"):
+    lines = []
+    for i in range(N):
+        b = O.bodies[i]
+        s = b.state
+        cls = b.material.id + 1
+        if columns == "full":
+            f = O.forces.f(i)
+            values = (s.pos[0], s.pos[1], s.pos[2], b.shape.radius, s.vel[0], s.vel[1], s.vel[2], f[0], f[1], f[2],
+                      s.angVel[0], s.angVel[1], s.angVel[2])
+        else:
+            values = (s.pos[0], s.pos[1], s.pos[2], b.shape.radius)
+        lines.append("%d %d " % (i + 1, cls) + " ".join("%.9g" % v for v in values))
+    dump_header(handle, N, PARTICLE_HEADER if columns == "full" else "id type x y z radius")
+    handle.write("\n".join(lines) + "\n")
+    handle.flush()
+
+
+def write_state(path):
+    with open(path, "w") as handle:
+        write_particles(handle, columns="positions")
+
+
+def grain_interactions():
+    return [i for i in O.interactions if i.isReal and i.id1 < N and i.id2 < N]
+
+
+def write_contacts(handle, full):
+    """Grain-grain contacts; the force is the one on the first grain, as in LIGGGHTS' pair/gran/local."""
+    lines = []
+    for inter in grain_interactions():
+        fn, fs = inter.phys.normalForce, inter.phys.shearForce
+        f = -(fn + fs)
+        if full:
+            p1, p2 = O.bodies[inter.id1].state.pos, O.bodies[inter.id2].state.pos
+            values = (p1[0], p1[1], p1[2], p2[0], p2[1], p2[2])
+            text = " ".join("%.9g" % v for v in values) + " %d %d 0 " % (inter.id1 + 1, inter.id2 + 1)
+            text += " ".join("%.9g" % v for v in (f[0], f[1], f[2], -fn[0], -fn[1], -fn[2], -fs[0], -fs[1], -fs[2]))
+        else:
+            text = "%.9g %.9g %.9g" % (f[0], f[1], f[2])
+        lines.append(text)
+    dump_header(handle, len(lines), CONTACT_HEADER if full else FORCE_HEADER, local=True)
+    if lines:
+        handle.write("\n".join(lines) + "\n")
+    handle.flush()
+
+
+def run_chunk(steps):
+    """Advance by ``steps`` iterations in this thread (O.run(n, True) costs ~40 ms a call here)."""
+    step = O.step
+    for _ in range(int(steps)):
+        step()
+
+
+# ---------------------------------------------------------------- stages
+def generation():
+    say("CTT_STAGE generation")
+    set_friction(P["friction_prep"])
+    calls, steps = P["growth_calls"], P["growth_steps"]
+    if calls:
+        scale = P["initial_scale"]
+        done = 0
+        for k in range(calls):
+            chunk = (steps * (k + 1)) // calls - done
+            run_chunk(chunk)
+            done += chunk
+            target = P["initial_scale"] + (1 - P["initial_scale"]) * (k + 1) / calls
+            utils.growParticles(target / scale, updateMass=True, dynamicOnly=True)
+            scale = target
+    if P["gravity"]:
+        newton.gravity = Vector3(0, 0, -9.81)
+    run_chunk(P["settle_steps"])
+    newton.gravity = Vector3(0, 0, 0)
+    write_state("generated.dump")
+
+
+def unbalanced_estimate():
+    """Stopping estimate of seed 002 Eq. 7 (same formula as the LIGGGHTS deck)."""
+    r, h = radius(), z_top() - z_bottom()
+    area = math.pi * r * r
+    ftop, fbot = platen_forces()
+    p = (0.5 * (ftop + fbot) / area + 2 * radial_force() / (2 * math.pi * r * h)) / 3.0
+    return math.sqrt(force_sq_sum() / N) * (grain_contacts() + 0.5) * P["d_mean"] / (3.0 * p * area * h + 1e-300)
+
+
+def isotropic():
+    say("CTT_STAGE isotropic")
+    set_friction(P["friction"])
+    table = Table("table_isotropic.txt")
+    SAMPLER.servo = True
+    tol = P["iso_tolerance"]
+    converged = False
+    for _ in range(P["iso_max_chunks"]):
+        run_chunk(CONTROL)
+        if O.iter % P["output_steps"] == 0:
+            table.row()
+        stresses = (SAMPLER.mean(SAMPLER.top), SAMPLER.mean(SAMPLER.bot), SAMPLER.mean(SAMPLER.rad))
+        close = all(abs(s / SIGMA3 - 1.0) < tol for s in stresses)
+        LAME.update()
+        if close and unbalanced_estimate() < P["iso_max_unbalanced"]:
+            converged = True
+            break
+    if not converged:
+        say("CTT_WARNING isotropic stage reached max_steps without converging")
+    SAMPLER.servo = False
+    table.close()
+    r, h = radius(), z_top() - z_bottom()
+    ftop, fbot = platen_forces()
+    area = math.pi * r * r
+    say("CTT_ISOTROPIC_DONE sa %.9g %.9g sr %.9g unbalanced %.9g" % (
+        ftop / area, fbot / area, radial_force() / (2 * math.pi * r * h), unbalanced_estimate()))
+    write_state("isotropic.dump")
+
+
+def shear():
+    h0, r0 = z_top() - z_bottom(), radius()
+    say("CTT_STAGE shear h0 %.15g R0 %.15g" % (h0, r0))
+    rate = P["strain_rate"]
+    set_platen_velocity(-0.5 * rate * h0, 0.5 * rate * h0)
+    table = Table("table_shear.txt")
+    forces = open("contact_forces.dump", "w")
+    contacts = open("contacts.dump", "w")
+    particles = open("particles.dump", "w")
+
+    def outputs(start=False):
+        if start or O.iter % P["output_steps"] == 0:
+            table.row()
+            write_contacts(forces, full=False)
+        if start or O.iter % P["snapshot_steps"] == 0:
+            write_contacts(contacts, full=True)
+            write_particles(particles)
+
+    outputs(start=True)  # the reference row of the shear stage (eps_a = 0)
+    for _ in range(P["shear_chunks"]):
+        run_chunk(CONTROL)
+        outputs()
+        LAME.update()
+    for handle in (forces, contacts, particles):
+        handle.close()
+    table.close()
+    say("CTT_DONE steps %d" % O.iter)
+
+
+def main():
+    setup()
+    say("CTT_YADE %s (%s): %d grains, dt %.6g s" % (P["name"], P["spec_hash"], N, DT))
+    generation()
+    isotropic()
+    shear()
+
+
+try:
+    main()
+except Exception as exc:  # surface any Python error exactly like a solver ERROR line
+    traceback.print_exc()
+    sys.stderr.flush()
+    say("ERROR: YADE script failed: %s: %s" % (type(exc).__name__, exc))
+    os._exit(1)
+sys.stdout.flush()
+os._exit(0)
