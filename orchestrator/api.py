@@ -42,7 +42,10 @@ def render_spec(spec: Spec, source: str = "<spec>") -> Rendered:
         raise SpecError([f"{source}: sample: {exc}"]) from None
     digest = spec_hash(spec)
     renderer = liggghts.render if spec.engine == "liggghts" else yade.render
-    files = renderer(spec_to_dict(spec), plan, packing, digest)
+    try:
+        files = renderer(spec_to_dict(spec), plan, packing, digest)
+    except yade.MappingError as exc:
+        raise SpecError([f"{source}: {exc.key} = {exc.value!r}: allowed: {exc.allowed}"]) from None
     return Rendered(spec, digest, files, plan)
 
 

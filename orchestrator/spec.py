@@ -263,11 +263,11 @@ class Spec(Strict):
 
 def _check_yade(contact: Contact) -> None:
     """What the YADE mapping (orchestrator.engines.yade) can represent exactly."""
-    if contact.law != "linear":
-        fail("contact.law", contact.law, "'linear' with engine yade (the Hertz-Mindlin mapping is not implemented)")
     if contact.rolling_friction:
         fail("contact.rolling_friction", contact.rolling_friction,
              "0 or absent with engine yade (ViscElPhys has no equivalent of LIGGGHTS' epsd2 rolling model)")
+    if contact.law != "linear":
+        return
     for key in ("kn", "ks"):
         grain = getattr(contact, key)
         wall = getattr(contact.wall, key) or grain

@@ -18,33 +18,56 @@ from orchestrator.specio import load_spec, parse_spec, spec_to_dict
 
 from .conftest import SMOKE, needs_yade
 
-# Builds two grains of class 0 and one grain against a platen from params.json, takes one step and
-# prints the interaction physics YADE made: the stiffness, damping and friction actually used.
+# Builds two grains of class 0, one grain on a platen (Wall) and one against a lateral panel (Box)
+# from params.json, takes one step and prints the interaction physics YADE made.
 PROBE = r'''
 import json, math
 from yade import *
 from yade import utils
 P = json.load(open("params.json"))
-mats = [O.materials.append(ViscElMat(kn=m["kn"], ks=m["ks"], cn=m["cn"], cs=m["cs"], density=P["density"],
-                                     frictionAngle=0.0)) for m in P["materials"]]
+if P["law"] == "linear":
+    mats = [O.materials.append(ViscElMat(kn=m["kn"], ks=m["ks"], cn=m["cn"], cs=m["cs"], density=P["density"],
+                                         frictionAngle=0.0)) for m in P["materials"]]
+    ip2, law = Ip2_ViscElMat_ViscElMat_ViscElPhys(), Law2_ScGeom_ViscElPhys_Basic()
+else:
+    mats = [O.materials.append(FrictMat(young=m["young"], poisson=m["poisson"], density=P["density"],
+                                        frictionAngle=0.0)) for m in P["materials"]]
+    ip2 = Ip2_FrictMat_FrictMat_MindlinPhys(betan=P["hertz_damping_ratio"], betas=P["hertz_damping_ratio"])
+    law = Law2_ScGeom_MindlinPhys_Mindlin()
 r = P["grains"][0][3] / P["initial_scale"]
 a = O.bodies.append(utils.sphere((0, 0, 10 * r), r, material=mats[0]))
 b = O.bodies.append(utils.sphere((0, 0, 12 * r - 1e-3 * r), r, material=mats[0]))
 c = O.bodies.append(utils.sphere((0, 0, r - 1e-3 * r), r, material=mats[0]))
+d = O.bodies.append(utils.sphere((20 * r, 0, 20 * r), r, material=mats[0]))
 w = O.bodies.append(utils.wall((0, 0, 0), axis=2, sense=1, material=mats[-1]))
-ip2 = Ip2_ViscElMat_ViscElMat_ViscElPhys()
+x = O.bodies.append(utils.box((21 * r - 1e-3 * r + 0.5 * r, 0, 20 * r), (0.5 * r, 5 * r, 5 * r), fixed=True,
+                              material=mats[-1]))
 ip2.frictAngle = MatchMaker(matches=[(int(i), int(j), float(phi)) for i, j, phi in P["friction"]])
-O.engines = [ForceResetter(), InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Wall_Aabb()]),
-             InteractionLoop([Ig2_Sphere_Sphere_ScGeom(), Ig2_Wall_Sphere_ScGeom()], [ip2],
-                             [Law2_ScGeom_ViscElPhys_Basic()]), NewtonIntegrator(damping=0)]
+O.engines = [ForceResetter(), InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Wall_Aabb(), Bo1_Box_Aabb()]),
+             InteractionLoop([Ig2_Sphere_Sphere_ScGeom(), Ig2_Wall_Sphere_ScGeom(), Ig2_Box_Sphere_ScGeom()], [ip2],
+                             [law]), NewtonIntegrator(damping=0)]
 O.dt = P["timestep"]
 O.step()
 out = {}
 for i in O.interactions:
-    kind = "grain_wall" if w in (i.id1, i.id2) else "grain_grain"
-    out[kind] = dict(kn=i.phys.kn, ks=i.phys.ks, cn=i.phys.cn, cs=i.phys.cs, mu=i.phys.tangensOfFrictionAngle)
+    kind = {w: "grain_wall", x: "grain_box"}.get(max(i.id1, i.id2), "grain_grain")
+    ph = i.phys
+    out[kind] = dict(mu=ph.tangensOfFrictionAngle, mass=O.bodies[min(i.id1, i.id2)].state.mass, radius=r)
+    for key in ("kn", "ks", "cn", "cs", "kno", "kso", "betan", "betas"):
+        if hasattr(ph, key):
+            out[kind][key] = getattr(ph, key)
 print("PROBE " + json.dumps(out))
 '''
+
+
+def _probe(tmp_path, spec) -> tuple[dict, object]:
+    rendered = render_spec(spec, str(SMOKE))
+    (tmp_path / "params.json").write_text(rendered.files["params.json"])
+    (tmp_path / "probe.py").write_text(PROBE)
+    out = subprocess.run([find_binary("yade"), "-n", "-x", "probe.py"], cwd=tmp_path, capture_output=True, text=True,
+                         timeout=120).stdout
+    line = next(ln for ln in out.splitlines() if ln.startswith("PROBE "))
+    return json.loads(line[len("PROBE "):]), rendered.plan
 
 
 def _yade_spec():
@@ -54,25 +77,52 @@ def _yade_spec():
 @needs_yade
 @pytest.mark.solver
 def test_linear_law_maps_to_exact_stiffness_damping_and_friction_in_yade(tmp_path):
-    rendered = render_spec(_yade_spec(), str(SMOKE))
-    (tmp_path / "params.json").write_text(rendered.files["params.json"])
-    (tmp_path / "probe.py").write_text(PROBE)
-    out = subprocess.run([find_binary("yade"), "-n", "-x", "probe.py"], cwd=tmp_path, capture_output=True, text=True,
-                         timeout=120).stdout
-    line = next(ln for ln in out.splitlines() if ln.startswith("PROBE "))
-    got = json.loads(line[len("PROBE "):])
-    plan = rendered.plan
+    got, plan = _probe(tmp_path, _yade_spec())
     n = plan.n_types
     kn, kt = np.reshape(plan.kn, (n, n)), np.reshape(plan.kt, (n, n))
     gn, gt = np.reshape(plan.gamman, (n, n)), np.reshape(plan.gammat, (n, n))
     mu = np.reshape(plan.friction, (n, n))
-    for kind, (i, j) in {"grain_grain": (0, 0), "grain_wall": (0, n - 1)}.items():
+    for kind, (i, j) in {"grain_grain": (0, 0), "grain_wall": (0, n - 1), "grain_box": (0, n - 1)}.items():
         phys = got[kind]
         assert phys["kn"] == pytest.approx(kn[i, j], rel=1e-9), kind
         assert phys["ks"] == pytest.approx(kt[i, j], rel=1e-9), kind
         assert phys["cn"] == pytest.approx(gn[i, j], rel=1e-9), kind
         assert phys["cs"] == pytest.approx(gt[i, j], rel=1e-9), kind
         assert phys["mu"] == pytest.approx(mu[i, j], rel=1e-9, abs=1e-12), kind
+
+
+HERTZ = {"contact": {"law": "hertz", "kn": None, "ks": None, "youngs_modulus": 7.0e7, "poisson_ratio": 0.3,
+                     "friction": 0.4, "damping": {"restitution": 0.6, "ratio": None},
+                     "wall": {"kn": None, "ks": None, "youngs_modulus": 1.2e8, "poisson_ratio": 0.25,
+                              "friction": 0.1}}}
+
+
+def _liggghts_hertz(e1, nu1, e2, nu2, r_star):
+    """LIGGGHTS' Hertz coefficients: F_n = 4/3 Y* sqrt(R*) δ^1.5, k_t = 8 G* sqrt(R*) sqrt(δ)."""
+    y = 1 / ((1 - nu1**2) / e1 + (1 - nu2**2) / e2)
+    g = 1 / (2 * (2 - nu1) * (1 + nu1) / e1 + 2 * (2 - nu2) * (1 + nu2) / e2)
+    return 4 / 3 * y * math.sqrt(r_star), 8 * g * math.sqrt(r_star)
+
+
+@needs_yade
+@pytest.mark.solver
+def test_hertz_law_maps_to_liggghts_coefficients_at_grains_and_walls(tmp_path):
+    from orchestrator.specio import _merge
+
+    spec = parse_spec(_merge(spec_to_dict(_yade_spec()), HERTZ), "hertz.yaml")
+    got, plan = _probe(tmp_path, spec)
+    r = got["grain_grain"]["radius"]
+    e = 0.6
+    beta = -math.sqrt(5 / 6) * math.log(e) / math.sqrt(math.log(e) ** 2 + math.pi**2)
+    expected = {"grain_grain": (*_liggghts_hertz(7e7, 0.3, 7e7, 0.3, r / 2), 0.4),
+                "grain_wall": (*_liggghts_hertz(7e7, 0.3, 1.2e8, 0.25, r), 0.1),
+                "grain_box": (*_liggghts_hertz(7e7, 0.3, 1.2e8, 0.25, r), 0.1)}
+    for kind, (kno, kso, mu) in expected.items():
+        phys = got[kind]
+        assert phys["kno"] == pytest.approx(kno, rel=1e-9), kind
+        assert phys["kso"] == pytest.approx(kso, rel=1e-9), kind
+        assert phys["betan"] == pytest.approx(beta, rel=1e-9) and phys["betas"] == pytest.approx(beta, rel=1e-9)
+        assert phys["mu"] == pytest.approx(mu, rel=1e-9), kind
 
 
 def test_series_partner_inverts_the_series_rule():
@@ -103,8 +153,6 @@ def test_params_are_plain_data_and_the_script_contains_no_spec_values():
 
 
 @pytest.mark.parametrize("update, key", [
-    ({"contact": {"law": "hertz", "kn": None, "ks": None, "youngs_modulus": 7e10, "poisson_ratio": 0.3}},
-     "contact.law"),
     ({"contact": {"rolling_friction": 0.1}}, "contact.rolling_friction"),
     ({"contact": {"wall": {"kn": 3.0e5}}}, "contact.wall.kn"),
 ])

@@ -17,6 +17,15 @@ values of the two bodies in series, k = k1 k2 / (k1 + k2), so
 - friction: a ``MatchMaker`` with atan(μ_ij) for every material pair, so grain-wall friction
   is exactly the spec's wall friction (YADE's default would take the smaller angle).
 
+Hertz law (LIGGGHTS `hertz`): YADE's ``Ip2_FrictMat_FrictMat_MindlinPhys`` and
+``Law2_ScGeom_MindlinPhys_Mindlin`` use the same effective moduli E* and G* and the same
+shear coefficient 8 G* sqrt(R* δ), the same damping (β_n = -sqrt(5/6) ln e /
+sqrt(ln² e + π²) of the tangent stiffness, against the grain's mass at a wall) and clip the
+normal force at zero. One difference: at a wall YADE takes R* = R/2 (the wall as a sphere of
+the grain's radius) where LIGGGHTS takes R* = R. ctt therefore gives the YADE wall effective
+elastic constants (E', ν') that reproduce LIGGGHTS' grain-wall coefficients exactly
+(:func:`hertz_wall_material`); ν' is a mapping parameter, not a physical Poisson's ratio.
+
 The lateral wall is a regular polygon of ``WALL_PANELS`` thin boxes whose inner faces are at the
 apothem a; YADE reports the equal-area radius R = a sqrt(N tan(π/N)/π) as wall_radius, so
 π R² h is the polygon's volume exactly and 2π R h its lateral area to within 0.07 %.
@@ -60,6 +69,60 @@ def series_partner(target: float, known: float) -> float:
     if target >= known:
         raise ValueError(f"series combination cannot reach {target:g} with a partner of {known:g}")
     return target * known / (known - target)
+
+
+class MappingError(ValueError):
+    """A spec value that YADE's classes cannot represent (key path, value, what is allowed)."""
+
+    def __init__(self, key: str, value: object, allowed: str):
+        super().__init__(f"{key} = {value!r}: {allowed}")
+        self.key, self.value, self.allowed = key, value, allowed
+
+
+def hertz_wall_material(e_grain: float, nu_grain: float, e_wall: float, nu_wall: float) -> tuple[float, float]:
+    """(E', ν') of YADE's wall material giving LIGGGHTS' Hertz grain-wall coefficients.
+
+    Both engines: F_n = 4/3 E* sqrt(R*) δ^1.5 and k_t = 8 G* sqrt(R* δ), with
+    1/E* = Σ (1-ν²)/E and 1/G* = Σ (2-ν)/G (YADE 2023.02 uses this combination too, as the
+    probe test shows). At a wall LIGGGHTS takes R* = R and YADE R* = R/2, so YADE's wall
+    needs E*' = sqrt2 E* and G*' = sqrt2 G*. With A = (1-ν'²)/E' and C = (2-ν')/G' from those,
+    C/A = r gives 2(2-ν')/(1-ν') = r, so ν' = (r-4)/(r-2) and E' = (1-ν'²)/A.
+    """
+    def pair(e1: float, nu1: float, e2: float, nu2: float) -> tuple[float, float]:
+        g1, g2 = e1 / (2 * (1 + nu1)), e2 / (2 * (1 + nu2))
+        return 1 / ((1 - nu1**2) / e1 + (1 - nu2**2) / e2), 1 / ((2 - nu1) / g1 + (2 - nu2) / g2)
+
+    e_star, g_star = pair(e_grain, nu_grain, e_wall, nu_wall)
+    g_grain = e_grain / (2 * (1 + nu_grain))
+    a = 1 / (math.sqrt(2) * e_star) - (1 - nu_grain**2) / e_grain
+    c = 1 / (math.sqrt(2) * g_star) - (2 - nu_grain) / g_grain
+    if a <= 0 or c <= 0:
+        raise MappingError("contact.wall.youngs_modulus", e_wall, "a softer wall for engine yade: YADE takes "
+                           "R* = R/2 at a wall, so it matches LIGGGHTS' wall contact only while the wall's "
+                           "E/(1-ν²) and G/(2-ν) stay below (1+sqrt2) times the grain's")
+    ratio = c / a
+    nu = (ratio - 4) / (ratio - 2)
+    if not -1 < nu < 1:
+        raise MappingError("contact.wall.poisson_ratio", nu_wall, "a value for which YADE's Mindlin wall contact "
+                           f"can match LIGGGHTS' (needs an effective ratio in (-1, 1), got {nu:.3g})")
+    return (1 - nu**2) / a, nu
+
+
+def hertz_damping_ratio(restitution: float) -> float:
+    """YADE's β_n (of the tangent stiffness) equal to LIGGGHTS' Hertz damping for restitution e."""
+    if restitution >= 1.0:
+        return 0.0
+    log_e = math.log(restitution)
+    return -math.sqrt(5 / 6) * log_e / math.sqrt(log_e**2 + math.pi**2)
+
+
+def hertz_materials(plan: Plan) -> dict[str, Any]:
+    """FrictMat parameters per size class and for the wall, and the damping ratio."""
+    grains = plan.n_types - 1
+    e_g, nu_g = plan.youngs[0], plan.poisson[0]
+    e_w, nu_w = hertz_wall_material(e_g, nu_g, plan.youngs[-1], plan.poisson[-1])
+    mats = [{"young": e_g, "poisson": nu_g} for _ in range(grains)] + [{"young": e_w, "poisson": nu_w}]
+    return {"materials": mats, "betan": hertz_damping_ratio(plan.restitution[0])}
 
 
 def _damping_partner(target: float, known: float) -> float:
@@ -117,7 +180,14 @@ def friction_pairs(flat: list[float], n: int) -> list[list[float]]:
 def params(spec_dict: dict[str, Any], plan: Plan, packing: PreparedPacking, spec_hash: str) -> dict[str, Any]:
     """Everything the YADE script needs, as plain JSON data."""
     iso = spec_dict["stages"]["isotropic"]
-    mats = materials(plan)
+    law = spec_dict["contact"]["law"]
+    if law == "linear":
+        mats = materials(plan)
+        betan = 0.0
+    else:
+        mats = hertz_materials(plan)
+        mats["damping_mismatch"] = 0.0
+        betan = mats["betan"]
     factor = equal_area_factor()
     growth_calls = max(1, min(GROWTH_CALLS, plan.growth_steps // SAMPLE_EVERY)) if plan.growth_steps else 0
     return {
@@ -126,7 +196,8 @@ def params(spec_dict: dict[str, Any], plan: Plan, packing: PreparedPacking, spec
         "grains": [[float(x), float(y), float(z), float(d * packing.scale / 2), int(t) - 1]
                    for (x, y, z), d, t in zip(packing.xyz, packing.diameter, packing.type_id)],
         "initial_scale": packing.scale,
-        "materials": mats["materials"], "damping_mismatch": mats["damping_mismatch"],
+        "law": law, "materials": mats["materials"], "damping_mismatch": mats["damping_mismatch"],
+        "hertz_damping_ratio": betan,
         # YADE's local non-viscous damping stays off: the contact dashpots carry LIGGGHTS' damping
         "newton_damping": 0.0,
         "friction_prep": friction_pairs(plan.friction_prep, plan.n_types),

@@ -43,8 +43,17 @@ def setup():
 
 
 def build():
-    mats = [O.materials.append(ViscElMat(kn=m["kn"], ks=m["ks"], cn=m["cn"], cs=m["cs"], density=P["density"],
-                                         frictionAngle=0.0)) for m in P["materials"]]
+    if P["law"] == "linear":  # spring-dashpot (LIGGGHTS hooke/stiffness, absolute damping)
+        mats = [O.materials.append(ViscElMat(kn=m["kn"], ks=m["ks"], cn=m["cn"], cs=m["cs"], density=P["density"],
+                                             frictionAngle=0.0)) for m in P["materials"]]
+        ip2 = Ip2_ViscElMat_ViscElMat_ViscElPhys(label="ip2")
+        law = Law2_ScGeom_ViscElPhys_Basic()
+    else:  # Hertz-Mindlin (LIGGGHTS hertz)
+        mats = [O.materials.append(FrictMat(young=m["young"], poisson=m["poisson"], density=P["density"],
+                                            frictionAngle=0.0)) for m in P["materials"]]
+        ip2 = Ip2_FrictMat_FrictMat_MindlinPhys(label="ip2", betan=P["hertz_damping_ratio"],
+                                                betas=P["hertz_damping_ratio"])
+        law = Law2_ScGeom_MindlinPhys_Mindlin()
     wall_mat = mats[-1]
     for x, y, z, r, cls in P["grains"]:
         O.bodies.append(utils.sphere((x, y, z), r, material=mats[cls]))
@@ -65,9 +74,8 @@ def build():
     O.engines = [
         ForceResetter(),
         InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Wall_Aabb(), Bo1_Box_Aabb()], verletDist=P["verlet_distance"]),
-        InteractionLoop([Ig2_Sphere_Sphere_ScGeom(), Ig2_Wall_Sphere_ScGeom(), Ig2_Box_Sphere_ScGeom()],
-                        [Ip2_ViscElMat_ViscElMat_ViscElPhys(label="ip2")],
-                        [Law2_ScGeom_ViscElPhys_Basic()]),
+        InteractionLoop([Ig2_Sphere_Sphere_ScGeom(), Ig2_Wall_Sphere_ScGeom(), Ig2_Box_Sphere_ScGeom()], [ip2],
+                        [law]),
         NewtonIntegrator(damping=P["newton_damping"], label="newton"),
         PyRunner(iterPeriod=SAMPLE, command="SAMPLER.sample()", label="sampler"),
     ]
