@@ -23,8 +23,10 @@ from .lame import lame_compliance
 from .packing import class_counts, particle_count
 from .spec import Spec
 
-#: Loose packing fraction used to size the deposition column for gravity generation.
-GRAVITY_LOOSE_FRACTION = 0.30
+#: Solid fraction of the random loose placement before gravity deposition, counted in the volume
+#: that grain centres can reach (radius R - d_max/2, height H - d_max): random sequential
+#: addition of full-size spheres stalls well below 0.38 in a narrow cylinder.
+GRAVITY_LOOSE_FRACTION = 0.25
 #: Radius growth runs at this multiple of the shear strain rate (in ln-radius per second).
 GROWTH_RATE_FACTOR = 20.0
 #: Integral time of the wall servo, in control intervals (removes the lag behind dilation).
@@ -92,6 +94,8 @@ class Plan:
     growth_steps: int
     settle_steps: int
     gravity: bool
+    approach_steps: int
+    approach_clearance: float
     # isotropic
     sigma3: float
     iso_max_chunks: int
@@ -197,10 +201,11 @@ def make_plan(spec: Spec, classes: list[tuple[float, int]] | None = None) -> Pla
     radius0 = s.diameter / 2
     gravity = s.generation.method == "gravity"
     column = s.height
+    d_max = max(t.diameter for t in sizes)
     if gravity:
         solids = sum(math.pi / 6 * t.diameter**3 * t.count for t in sizes)
-        column = max(s.height, solids / (GRAVITY_LOOSE_FRACTION * math.pi * radius0**2))
-    d_max = max(t.diameter for t in sizes)
+        reach = math.pi * (radius0 - d_max / 2) ** 2
+        column = max(s.height, solids / (GRAVITY_LOOSE_FRACTION * reach) + d_max)
     margin = 2 * d_max
     half = radius0 * (1 + WALL_MAX_EXPANSION) + margin
     box = [-half, half, -half, half, -margin - d_max, column + 2 * margin]
@@ -241,8 +246,13 @@ def make_plan(spec: Spec, classes: list[tuple[float, int]] | None = None) -> Pla
     growth_rate = GROWTH_RATE_FACTOR * strain_rate
     growth_steps = chunks(math.log(1 / scale) / growth_rate / dt) * control if scale < 1 else 0
     settle_steps = chunks(max(10 * control, 5 * crossing / dt)) * control
+    approach_steps = 0
     if gravity:
         settle_steps = chunks(3 * math.sqrt(2 * column / 9.81) / dt) * control
+        # after deposition the top platen comes down onto the deposit at up to half the speed cap,
+        # to the highest grain centre plus approach_clearance (a largest radius and half a mean diameter)
+        deposit = solids / (0.55 * math.pi * radius0**2)
+        approach_steps = chunks(max(0.0, column - deposit) / (0.5 * max_speed * dt)) * control
     iso_chunks = chunks(iso.max_steps)
 
     return Plan(
@@ -262,6 +272,7 @@ def make_plan(spec: Spec, classes: list[tuple[float, int]] | None = None) -> Pla
         max_wall_speed=max_speed, max_wall_step=max_speed * control * dt,
         lame_step=b.relaxation * compliance, lame_integral=1.0 / LAME_INTEGRAL_INTERVALS, platen_gain=platen_gain,
         initial_scale=scale, growth_steps=growth_steps, settle_steps=settle_steps, gravity=gravity,
+        approach_steps=approach_steps, approach_clearance=0.5 * d_mean + 0.5 * d_max,
         sigma3=sigma3, iso_max_chunks=iso_chunks,
         strain_rate=strain_rate, inertia_number=inertia, shear_steps=shear_steps, shear_chunks=shear_chunks,
         output_steps=output_steps, snapshot_steps=snapshot_steps, notes=notes,

@@ -208,6 +208,7 @@ def params(spec_dict: dict[str, Any], plan: Plan, packing: PreparedPacking, spec
         "panel_z0": plan.box[4],
         "growth_steps": plan.growth_steps, "growth_calls": growth_calls,
         "settle_steps": plan.settle_steps, "gravity": plan.gravity,
+        "approach_steps": plan.approach_steps, "approach_clearance": plan.approach_clearance,
         "control_interval": plan.control_interval,
         "sample_every": SAMPLE_EVERY if plan.control_interval % SAMPLE_EVERY == 0 else 1,
         "output_steps": plan.output_steps, "snapshot_steps": plan.snapshot_steps,

@@ -294,6 +294,13 @@ def generation():
         newton.gravity = Vector3(0, 0, -9.81)
     run_chunk(P["settle_steps"])
     newton.gravity = Vector3(0, 0, 0)
+    if P["approach_steps"]:
+        # the top platen comes down onto the deposit: to the highest centre plus approach_clearance
+        top_centre = max(O.bodies[i].state.pos[2] for i in range(N))
+        gap = z_top() - top_centre - P["approach_clearance"]
+        set_platen_velocity(-gap / (P["approach_steps"] * DT), 0.0)
+        run_chunk(P["approach_steps"])
+        set_platen_velocity(0.0, 0.0)
     write_state("generated.dump")
 
 
