@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -112,7 +113,12 @@ def run_spec(spec_path: Path, runs_root: Path, *, engine: Optional[str] = None, 
     command = solver_command(spec.engine, np)  # SolverNotFound before any directory exists
     run = run_dir_for(runs_root, spec.name, rendered.spec_hash)
     if run.is_finished() and not force:
-        return run
+        if run.inputs_match(rendered.files):
+            return run
+        # same spec, different inputs: this ctt renders it differently, so the old numbers are stale
+        old = run.set_aside()
+        print(f"ctt: {run.path.name} was made by another version of ctt; kept as {old.name}, running again",
+              file=sys.stderr)
     run.write_inputs(rendered.files, spec_to_dict(spec))
     run.write_status(state="running", engine=spec.engine, solver_version=solver_version(spec.engine),
                      spec_hash=rendered.spec_hash, np=np, created=time.time())

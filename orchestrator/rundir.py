@@ -46,6 +46,21 @@ class RunDir:
     def is_finished(self) -> bool:
         return self.read_status().get("state") == "finished"
 
+    def inputs_match(self, files: dict[str, str]) -> bool:
+        """Whether the stored inputs are exactly ``files`` (same spec rendered by the same ctt)."""
+        try:
+            return all((self.path / name).read_text() == text for name, text in files.items())
+        except FileNotFoundError:
+            return False
+
+    def set_aside(self) -> Path:
+        """Rename this directory to ``<name>.old-N`` (kept, never deleted) and return the new path."""
+        n = 1
+        while (target := self.path.with_name(f"{self.path.name}.old-{n}")).exists():
+            n += 1
+        os.replace(self.path, target)
+        return target
+
     def write_inputs(self, files: dict[str, str], spec_dict: dict[str, Any]) -> None:
         """Write the normalized spec and the rendered files."""
         self.path.mkdir(parents=True, exist_ok=True)

@@ -140,3 +140,16 @@ def test_status_records_solver_warnings(engine_run):
     status = json.loads((engine_run.path / "status.json").read_text())
     assert isinstance(status["warnings"], list)
     assert not any("CTT_WARNING" in w for w in status["warnings"])  # the smoke sample converges
+
+
+def test_finished_run_made_by_another_ctt_is_set_aside_and_rerun(tmp_path):
+    from orchestrator.api import run_spec
+
+    first = run_spec(SMOKE, tmp_path, quiet=True)
+    deck = first.path / "in.triaxial"
+    deck.write_text(deck.read_text() + "# rendered by an older ctt\n")
+    again = run_spec(SMOKE, tmp_path, quiet=True)
+    assert again.path == first.path
+    assert json.loads((again.path / "status.json").read_text())["state"] == "finished"
+    old = tmp_path / f"{first.path.name}.old-1"
+    assert (old / "results.csv").exists() and "older ctt" in (old / "in.triaxial").read_text()
