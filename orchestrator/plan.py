@@ -62,6 +62,9 @@ class Plan:
     critical_timestep: float
     stiffness_ref: float
     skin: float
+    #: neighbour-list bin size, one cutoff (d_max + skin): the list is rebuilt at every control
+    #: interval, and one-cutoff bins (27-bin stencil) build fastest for these samples
+    neighbor_bin: float
     # damping / law parameters per type pair (row-major n_types x n_types)
     kn: list[float]
     kt: list[float]
@@ -258,6 +261,7 @@ def make_plan(spec: Spec, classes: list[tuple[float, int]] | None = None) -> Pla
     return Plan(
         n_particles=n, sizes=sizes, wall_type=wall_type, n_types=wall_type, d_mean=d_mean, d_min=d_min,
         m_mean=m_mean, timestep=dt, critical_timestep=critical, stiffness_ref=k_ref, skin=skin,
+        neighbor_bin=d_max + skin,
         kn=_pair(types, 0.0, stiff("n")) if c.law == "linear" else [],
         kt=_pair(types, 0.0, stiff("s")) if c.law == "linear" else [],
         gamman=_pair(types, 0.0, gamma("n")) if c.law == "linear" else [],
