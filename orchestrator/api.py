@@ -109,7 +109,13 @@ def run_spec(spec_path: Path, runs_root: Path, *, engine: Optional[str] = None, 
     ``engine`` overrides the spec's engine (the run directory's hash changes with it).
     """
     spec = with_engine(load_spec(spec_path), engine, str(spec_path))
-    rendered = render_spec(spec, str(spec_path))
+    return run_loaded(spec, runs_root, source=str(spec_path), force=force, quiet=quiet, np=np, timeout=timeout)
+
+
+def run_loaded(spec: Spec, runs_root: Path, *, source: str = "<spec>", force: bool = False, quiet: bool = False,
+               np: int = 1, timeout: float = DEFAULT_TIMEOUT) -> RunDir:
+    """Render, run and analyse a validated spec (see :func:`run_spec`)."""
+    rendered = render_spec(spec, source)
     command = solver_command(spec.engine, np)  # SolverNotFound before any directory exists
     run = run_dir_for(runs_root, spec.name, rendered.spec_hash)
     if run.is_finished() and not force:

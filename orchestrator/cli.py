@@ -76,6 +76,43 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     return 0
 
 
+def _parse_sets(items: list[str]) -> dict[str, list]:
+    """--set KEY=V1,V2 ... -> {KEY: [V1, V2]} (values read as YAML scalars: numbers stay numbers)."""
+    import yaml
+
+    sweep: dict[str, list] = {}
+    for item in items:
+        key, sep, values = item.partition("=")
+        if not sep or not key or not values:
+            raise SpecError([f"--set {item}: allowed: KEY=V1,V2,... (a dotted spec key and its values)"])
+        sweep[key.strip()] = [yaml.safe_load(v) for v in values.split(",")]
+    return sweep
+
+
+def _cmd_series(args: argparse.Namespace) -> int:
+    import pandas as pd
+
+    from .series import load_series, run_series
+
+    sweep = _parse_sets(args.set or [])
+    if args.sigma3:
+        sweep["stages.isotropic.sigma3"] = list(args.sigma3)
+    series = load_series(Path(args.spec), sweep=sweep or None, mode=args.mode, engine=args.engine)
+    out = run_series(series, Path(args.runs_dir), workers=args.workers, np=args.np, timeout=args.timeout,
+                     force=args.force, dask=args.dask, quiet=args.quiet)
+    table = pd.read_csv(out / "members.csv")
+    for row in table.itertuples():
+        detail = (f"peak q = {row.peak_q / 1e3:.1f} kPa, φ_peak = {row.friction_angle_peak_deg:.1f}°"
+                  if row.state == "finished" else f"{row.reason}")
+        print(f"  member {row.member} (σ3 = {row.sigma3 / 1e3:g} kPa): {row.state}: {detail}")
+    print(f"series directory: {out}")
+    failed = int((table["state"] != "finished").sum())
+    if failed:
+        print(f"{failed} of {len(table)} members failed (see members.csv); a rerun runs only those")
+        return 4
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="ctt", description="Virtual conventional triaxial tests with DEM solvers")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -96,6 +133,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--np", type=int, default=1, help="MPI ranks for LIGGGHTS")
     p.add_argument("--timeout", type=float, default=6 * 3600.0, help="seconds before the solver is killed")
     p.set_defaults(func=_cmd_run)
+    p = sub.add_parser("series", help="run a test series (sweep of sigma3 or any spec value), in parallel")
+    p.add_argument("spec")
+    p.add_argument("--sigma3", type=float, nargs="+", help="confining pressures (Pa) to sweep")
+    p.add_argument("--set", action="append", metavar="KEY=V1,V2", help="sweep any spec value (dotted key)")
+    p.add_argument("--mode", choices=["product", "zip"], default=None, help="how several sweeps combine")
+    p.add_argument("--workers", type=int, default=None, help="parallel members (default: number of cores)")
+    p.add_argument("--dask", metavar="ADDRESS", default=None, help="submit members to this Dask scheduler")
+    p.add_argument("--engine", choices=["liggghts", "yade"], default=None, help="override the spec's engine")
+    p.add_argument("--runs-dir", default="runs")
+    p.add_argument("--force", action="store_true", help="rerun members even if finished")
+    p.add_argument("--quiet", action="store_true")
+    p.add_argument("--np", type=int, default=1, help="MPI ranks per LIGGGHTS member")
+    p.add_argument("--timeout", type=float, default=6 * 3600.0, help="seconds before a member's solver is killed")
+    p.set_defaults(func=_cmd_series)
     p = sub.add_parser("summarize", help="(re)parse a run directory into results.csv, summary.json, plot.png")
     p.add_argument("run_dir")
     p.set_defaults(func=_cmd_summarize)
