@@ -113,3 +113,12 @@ def test_same_series_through_a_local_dask_cluster_gives_identical_tables(finishe
     assert list(remote["state"]) == ["finished"] * 3
     for a, b in zip(local["run_dir"], remote["run_dir"]):
         pd.testing.assert_frame_equal(pd.read_csv(f"{a}/results.csv"), pd.read_csv(f"{b}/results.csv"))
+
+
+@pytest.mark.parametrize("name", ["series_seed000.yaml", "series_seed001.yaml", "series_seed004.yaml"])
+def test_seed_series_configs_are_valid(name):
+    from .conftest import ROOT
+
+    series = load_series(ROOT / "configs" / name)
+    assert len(series.members) == 3
+    assert len({m.spec.stages.isotropic.sigma3 for m in series.members}) == 3
