@@ -113,6 +113,16 @@ def _cmd_series(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_report(args: argparse.Namespace) -> int:
+    from .report import build_report, cli_summary
+
+    report = build_report(Path(args.path), Path(args.out), mc_points=args.mc_points)
+    for line in cli_summary(report):
+        print(line)
+    print(f"report: {Path(args.out) / 'report.html'} (analysis {report['analysis_seconds']:.1f} s)")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="ctt", description="Virtual conventional triaxial tests with DEM solvers")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -147,6 +157,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--np", type=int, default=1, help="MPI ranks per LIGGGHTS member")
     p.add_argument("--timeout", type=float, default=6 * 3600.0, help="seconds before a member's solver is killed")
     p.set_defaults(func=_cmd_series)
+    p = sub.add_parser("report", help="HTML report of a run or series: parameters, grain scale, figures")
+    p.add_argument("path", help="a run directory or a series directory")
+    p.add_argument("--out", required=True)
+    p.add_argument("--mc-points", type=int, default=10**7, help="Monte Carlo points per porosity snapshot")
+    p.set_defaults(func=_cmd_report)
     p = sub.add_parser("summarize", help="(re)parse a run directory into results.csv, summary.json, plot.png")
     p.add_argument("run_dir")
     p.set_defaults(func=_cmd_summarize)

@@ -122,3 +122,25 @@ def test_seed_series_configs_are_valid(name):
     series = load_series(ROOT / "configs" / name)
     assert len(series.members) == 3
     assert len({m.spec.stages.isotropic.sigma3 for m in series.members}) == 3
+
+
+@needs_liggghts
+@pytest.mark.solver
+def test_report_of_a_series_holds_the_numbers_recomputed_from_the_tables(finished_series, tmp_path):
+    from orchestrator.mohr import fit_series
+    from orchestrator.report import build_report
+
+    _, out = finished_series
+    report = build_report(out, tmp_path / "report", mc_points=100_000)
+    members = pd.read_csv(out / "members.csv")
+    triples = [(f"{d}", s3, pd.read_csv(f"{d}/results.csv")) for d, s3 in zip(members["run_dir"], members["sigma3"])]
+    fit = fit_series(triples)
+    assert report["strength"]["peak"]["friction_angle_deg"] == pytest.approx(fit.peak.friction_angle_deg, rel=1e-12)
+    assert report["strength"]["peak"]["cohesion"] == pytest.approx(fit.peak.cohesion, rel=1e-9, abs=1e-9)
+    assert 15 < report["strength"]["peak"]["friction_angle_deg"] < 40
+    for name in ("series_mohr", "series_curves", "series_stress_paths", "fabric", "porosity"):
+        for ext in ("png", "pdf"):
+            assert (tmp_path / "report" / f"{name}.{ext}").stat().st_size > 0
+    html = (tmp_path / "report" / "report.html").read_text()
+    assert "series_mohr.png" in html and "Mohr–Coulomb" in html
+    assert len(report["members"]) == 3 and report["members"][0]["grain_snapshots"]
