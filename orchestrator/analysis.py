@@ -9,6 +9,8 @@ Compression positive. Definitions:
   part. (The seed prints ½(Δεx + Δεy)/Δεa, which lacks the minus sign of the lateral strains.)
 - dilatancy: the rate d = -dεv/dεa (smoothed) and the angle sin ψ = d/(2 + d), which for
   compression-positive strains equals -ε̇v/(2ε̇a - ε̇v).
+- With an unload-reload cycle, peak, moduli and dilatancy come from the virgin loading curve
+  (:func:`virgin_mask`); the loop itself is analysed by :mod:`orchestrator.elastic`.
 """
 
 from __future__ import annotations
@@ -25,6 +27,16 @@ MIN_FIT_POINTS = 3
 def shear_rows(table: pd.DataFrame) -> pd.DataFrame:
     """The shear-stage rows, renumbered from 0."""
     return table[table["stage"] == "shear"].reset_index(drop=True)
+
+
+def virgin_mask(eps_a: np.ndarray) -> np.ndarray:
+    """Rows on the virgin loading curve: the first row and every row whose εa exceeds all
+    earlier εa (drops the unloading and the reloading branch of an unload–reload loop)."""
+    eps_a = np.asarray(eps_a, dtype=float)
+    if len(eps_a) == 0:
+        return np.zeros(0, dtype=bool)
+    previous_max = np.maximum.accumulate(np.concatenate(([-np.inf], eps_a[:-1])))
+    return eps_a > previous_max
 
 
 def _initial_window(shear: pd.DataFrame, i_peak: int) -> pd.DataFrame:
@@ -52,9 +64,10 @@ def _smooth(values: np.ndarray, width: int = 5) -> np.ndarray:
 
 def summarize(table: pd.DataFrame) -> dict[str, Any]:
     """The summary of one test (all numbers recomputable from the table)."""
-    shear = shear_rows(table)
-    if shear.empty:
+    every = shear_rows(table)
+    if every.empty:
         return {"error": "no shear rows"}
+    shear = every[virgin_mask(every["eps_a"].to_numpy())].reset_index(drop=True)
     eps_a, q, eps_v = shear["eps_a"].to_numpy(), shear["q"].to_numpy(), shear["eps_v"].to_numpy()
     i_peak = int(np.argmax(q))
     s1, s3 = shear["sigma_a"].iloc[i_peak], shear["sigma_r"].iloc[i_peak]
@@ -83,11 +96,11 @@ def summarize(table: pd.DataFrame) -> dict[str, Any]:
         "eps_a_at_max_contraction": float(eps_a[i_contract]),
         "max_dilatancy_rate": d_max,
         "max_dilatancy_angle_deg": math.degrees(math.asin(max(-1.0, min(1.0, d_max / (2 + d_max))))),
-        "q_final": float(q[-1]),
-        "eps_v_final": float(eps_v[-1]),
-        "eps_a_final": float(eps_a[-1]),
-        "porosity_initial": float(shear["porosity"].iloc[0]),
-        "porosity_final": float(shear["porosity"].iloc[-1]),
-        "sigma_r_mean": float(shear["sigma_r"].mean()),
+        "q_final": float(every["q"].iloc[-1]),
+        "eps_v_final": float(every["eps_v"].iloc[-1]),
+        "eps_a_final": float(every["eps_a"].iloc[-1]),
+        "porosity_initial": float(every["porosity"].iloc[0]),
+        "porosity_final": float(every["porosity"].iloc[-1]),
+        "sigma_r_mean": float(every["sigma_r"].mean()),
         "initial_fit_points": int(len(window)),
     }

@@ -62,8 +62,7 @@ from typing import Optional
 import numpy as np
 import pandas as pd
 
-from .analysis import MIN_FIT_POINTS, _slope, shear_rows, summarize
-from .mohr import virgin_mask
+from .analysis import MIN_FIT_POINTS, _slope, shear_rows, summarize, virgin_mask
 
 PEAK_BAND = 0.95
 

@@ -60,7 +60,7 @@ from typing import Iterable, Optional, Sequence
 import numpy as np
 import pandas as pd
 
-from .analysis import shear_rows
+from .analysis import shear_rows, virgin_mask
 
 RESIDUAL_FRACTION = 0.10
 
@@ -104,16 +104,6 @@ def peak_state(table: pd.DataFrame) -> StressState:
     row = shear.iloc[i]
     return StressState(float(row["sigma_a"]), float(row["sigma_r"]), float(row["q"]), float(row["p"]),
                        float(row["eps_a"]), 1)
-
-
-def virgin_mask(eps_a: np.ndarray) -> np.ndarray:
-    """Rows on the virgin loading curve: the first row and every row whose εa exceeds all
-    earlier εa (drops the unloading and the reloading branch of an unload–reload loop)."""
-    eps_a = np.asarray(eps_a, dtype=float)
-    if len(eps_a) == 0:
-        return np.zeros(0, dtype=bool)
-    previous_max = np.maximum.accumulate(np.concatenate(([-np.inf], eps_a[:-1])))
-    return eps_a > previous_max
 
 
 def residual_state(table: pd.DataFrame, fraction: float = RESIDUAL_FRACTION) -> StressState:

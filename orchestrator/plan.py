@@ -107,6 +107,7 @@ class Plan:
     inertia_number: float
     shear_steps: int
     shear_chunks: int
+    shear_phases: list[dict[str, int]]
     output_steps: int
     snapshot_steps: int
     notes: list[str] = field(default_factory=list)
@@ -241,6 +242,17 @@ def make_plan(spec: Spec, classes: list[tuple[float, int]] | None = None) -> Pla
         return max(1, math.ceil(steps / control))
 
     shear_chunks = chunks(shear.target_axial_strain / (strain_rate * dt))
+    # the shear stage as phases of constant platen velocity: +1 loading, -1 unloading
+    if shear.unload_reload is None:
+        shear_phases = [{"direction": 1, "chunks": shear_chunks}]
+    else:
+        cycle = shear.unload_reload
+        first = chunks(cycle.at_axial_strain / (strain_rate * dt))
+        back = chunks(cycle.amplitude / (strain_rate * dt))
+        rest = max(1, shear_chunks - first + back)
+        shear_phases = [{"direction": 1, "chunks": first}, {"direction": -1, "chunks": back},
+                        {"direction": 1, "chunks": rest}]
+        shear_chunks = first + back + rest
     shear_steps = shear_chunks * control
     output_steps = chunks(shear.output_interval / (strain_rate * dt)) * control
     snapshot_steps = max(1, round(shear.snapshot_interval / (strain_rate * dt) / output_steps)) * output_steps
@@ -279,5 +291,6 @@ def make_plan(spec: Spec, classes: list[tuple[float, int]] | None = None) -> Pla
         approach_steps=approach_steps, approach_clearance=0.5 * d_mean + 0.5 * d_max,
         sigma3=sigma3, iso_max_chunks=iso_chunks,
         strain_rate=strain_rate, inertia_number=inertia, shear_steps=shear_steps, shear_chunks=shear_chunks,
+        shear_phases=shear_phases,
         output_steps=output_steps, snapshot_steps=snapshot_steps, notes=notes,
     )

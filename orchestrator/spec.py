@@ -190,6 +190,14 @@ class Isotropic(Strict):
     max_steps: Annotated[int, Field(gt=0)] = 2_000_000
 
 
+class UnloadReload(Strict):
+    """One unload-reload cycle in the shear stage (seed 003 Eqs. 1-2): at ``at_axial_strain`` the
+    platens reverse until the axial strain has fallen by ``amplitude``, then loading resumes."""
+
+    at_axial_strain: Annotated[float, Field(gt=0, lt=1)]
+    amplitude: Annotated[float, Field(gt=0, lt=1)]
+
+
 class Shear(Strict):
     """Strain-controlled shear at constant cell pressure."""
 
@@ -198,6 +206,7 @@ class Shear(Strict):
     strain_rate: Optional[Positive] = None
     output_interval: Annotated[float, Field(gt=0, lt=1)] = 0.001
     snapshot_interval: Annotated[float, Field(gt=0, lt=1)] = 0.01
+    unload_reload: Optional[UnloadReload] = None
 
     @model_validator(mode="after")
     def _check(self) -> "Shear":
@@ -205,6 +214,12 @@ class Shear(Strict):
             fail("strain_rate", self.strain_rate, "at most one of shear.strain_rate or shear.inertia_number")
         if self.output_interval >= self.target_axial_strain:
             fail("output_interval", self.output_interval, "a strain interval smaller than target_axial_strain")
+        cycle = self.unload_reload
+        if cycle is not None:
+            if cycle.at_axial_strain >= self.target_axial_strain:
+                fail("unload_reload.at_axial_strain", cycle.at_axial_strain, "a strain below target_axial_strain")
+            if cycle.amplitude > cycle.at_axial_strain:
+                fail("unload_reload.amplitude", cycle.amplitude, "at most unload_reload.at_axial_strain")
         return self
 
     @property
