@@ -319,8 +319,13 @@ def _json_safe(value: Any) -> Any:
 
 def analyse_snapshots(particles: pd.DataFrame, contacts: pd.DataFrame, table: pd.DataFrame, *,
                       contact_steps: Optional[ArrayLike] = None, n_points: int = N_POINTS, rng: Rng = 0,
-                      edge: Optional[float] = None, component: Component = "normal") -> dict[str, Any]:
+                      edge: Optional[float] = None, component: Component = "normal",
+                      mc_at: Literal["ends", "all"] = "ends") -> dict[str, Any]:
     """The grain-scale quantities per shear snapshot (pure; see :func:`grain_analysis`).
+
+    ``mc_at``: the Monte Carlo porosity (10^7 points take about 1.5 s) at the first and last
+    shear snapshots only ("ends", the default: the table has the porosity of every row), or at
+    every snapshot ("all").
 
     ``table`` is the canonical table (results.csv); snapshots before its first shear row are
     skipped. ``contact_steps`` lists the steps that have a contact snapshot (default: the steps
@@ -334,6 +339,8 @@ def analyse_snapshots(particles: pd.DataFrame, contacts: pd.DataFrame, table: pd
     groups = dict(tuple(contacts.groupby("step"))) if len(contacts) else {}
     empty = contacts.iloc[:0]
     records = []
+    shear_steps = sorted(int(k) for k in particles["step"].unique() if start is None or int(k) >= start)
+    mc_steps = set(shear_steps) if mc_at == "all" else {shear_steps[0], shear_steps[-1]} if shear_steps else set()
     for step, grains in particles.groupby("step", sort=True):
         step = int(step)
         if start is not None and step < start:
@@ -357,12 +364,13 @@ def analyse_snapshots(particles: pd.DataFrame, contacts: pd.DataFrame, table: pd
                           [(0, 0, "x", "x"), (1, 1, "y", "y"), (2, 2, "z", "z"), (0, 1, "x", "y"),
                            (0, 2, "x", "z"), (1, 2, "y", "z")]},
                        **max_contact_forces(cs))
-        centre, a = measuring_cube(grains)
-        if edge is not None:
-            a = float(edge)
-        n, se = monte_carlo_porosity(grains, centre, a, n_points, rng)
-        rec.update(mc_porosity=n, mc_stderr=se, mc_edge=a, mc_centre=centre.tolist(),
-                   mc_std_auvinet_bouvard=auvinet_bouvard_std(n, a, 2 * grains["radius"].to_numpy()))
+        if step in mc_steps:
+            centre, a = measuring_cube(grains)
+            if edge is not None:
+                a = float(edge)
+            n, se = monte_carlo_porosity(grains, centre, a, n_points, rng)
+            rec.update(mc_porosity=n, mc_stderr=se, mc_edge=a, mc_centre=centre.tolist(),
+                       mc_std_auvinet_bouvard=auvinet_bouvard_std(n, a, 2 * grains["radius"].to_numpy()))
         records.append(rec)
     keys = list(dict.fromkeys(k for rec in records for k in rec))
     records = [{k: rec.get(k, math.nan) for k in keys} for rec in records]  # same keys in every record
@@ -380,12 +388,13 @@ def analyse_snapshots(particles: pd.DataFrame, contacts: pd.DataFrame, table: pd
             "step": int(last["step"]), "eps_a": last["eps_a"], "max_normal_force": last["max_normal_force"],
             "max_tangential_force": last["max_tangential_force"]},
         "settings": {"strong_component": component, "n_points": n_points, "edge_factor": EDGE_FACTOR,
-                     "edge": edge},
+                     "edge": edge, "mc_at": mc_at},
     })
 
 
 def grain_analysis(run_dir: Union[str, Path], *, n_points: int = N_POINTS, rng: Rng = 0,
-                   edge: Optional[float] = None, component: Component = "normal") -> dict[str, Any]:
+                   edge: Optional[float] = None, component: Component = "normal",
+                   mc_at: Literal["ends", "all"] = "ends") -> dict[str, Any]:
     """Grain-scale analysis of a finished run directory (either engine); writes nothing.
 
     Returns a JSON-safe dict: ``snapshots`` (one record per shear snapshot: step, eps_a, q, p,
@@ -409,7 +418,7 @@ def grain_analysis(run_dir: Union[str, Path], *, n_points: int = N_POINTS, rng: 
                 particles = pd.concat([first, particles], ignore_index=True)
     return analyse_snapshots(particles, read_contacts(run_dir), table,
                              contact_steps=snapshot_steps(run_dir / "contacts.dump"),
-                             n_points=n_points, rng=rng, edge=edge, component=component)
+                             n_points=n_points, rng=rng, edge=edge, component=component, mc_at=mc_at)
 
 
 def read_snapshot_positions(run_dir: Union[str, Path], step: int,
