@@ -41,9 +41,9 @@ class MembraneLattice:
     and ring-position indices; ``bonds`` (M, 2) each node to its 6 lattice neighbours (4 in the
     end rows), each pair once, ``i < j``; ``rest_lengths`` (M,) the installed bond lengths;
     ``triangles`` (T, 3) outward oriented; ``bottom_row`` / ``top_row`` (N,) the rows touching
-    the platens (seed 000: no lateral displacement, they follow the platens axially). ``row_spacing`` is the axial distance between rows and
-    ``stretch`` its ratio to the close-packed spacing (>= 1, see :func:`membrane_lattice`).
-    The arrays are read-only.
+    the platens (seed 000: no lateral displacement, they follow the platens axially).
+    ``row_spacing`` is the axial distance between rows and ``stretch`` its ratio to the
+    close-packed spacing (>= 1, see :func:`membrane_lattice`). The arrays are read-only.
     """
 
     radius: float
