@@ -25,7 +25,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from orchestrator.api import run_spec  # noqa: E402
-from orchestrator.runner import find_binary  # noqa: E402
+from orchestrator.runner import liggghts_command  # noqa: E402
 from orchestrator.specio import load_spec  # noqa: E402
 
 PLAIN_DECK = """units si
@@ -77,8 +77,10 @@ def plain_deck_seconds(run_dir: Path, steps: int) -> float:
         Path(tmp, "in.plain").write_text(PLAIN_DECK.format(
             skin=plan["skin"], material=material, dt=plan["timestep"], wt=plan["wall_type"], zlo=min(zs) - 0.01 * radius,
             zhi=max(zs) + 0.01 * radius, r=radius, steps=steps))
+        # launched the way ctt launches its deck (same environment), so that (a) compares decks
+        command = liggghts_command("in.plain")
         start = time.perf_counter()
-        subprocess.run([find_binary("liggghts"), "-in", "in.plain"], cwd=tmp, check=True,
+        subprocess.run(command.argv, cwd=tmp, check=True, env=command.environment(),
                        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         return time.perf_counter() - start
 

@@ -1,20 +1,74 @@
-"""Plots of one test: q-εa and εv-εa (analysis computes, plotting draws)."""
+"""Plots of one test: q-εa and εv-εa (analysis computes, plotting draws).
+
+matplotlib costs about 0.3 s to import and some more to load its fonts, so it is imported on first
+use. :func:`warm_up` does both in a background thread; it runs whenever a solver starts (a hook of
+:mod:`orchestrator.runner`), so that a run pays for it while the solver works, not after.
+"""
 
 from __future__ import annotations
 
+import threading
 from pathlib import Path
-from typing import Optional
+from typing import TYPE_CHECKING, Any, Optional
 
-import matplotlib
+import pandas as pd
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import pandas as pd  # noqa: E402
+from . import runner
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+
+#: Margins of the two-panel test plot (figure fractions), in place of a tight_layout pass.
+_MARGINS = {"left": 0.13, "right": 0.97, "bottom": 0.08, "top": 0.93, "hspace": 0.16}
+
+_warm_lock = threading.Lock()
+_warm_thread: Optional[threading.Thread] = None
 
 
-def plot_stress_strain(table: pd.DataFrame, ax: Optional[plt.Axes] = None, label: str = "") -> plt.Axes:
+def _import_pyplot() -> Any:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _warm_up_body() -> None:
+    try:
+        plt = _import_pyplot()
+        fig = plt.figure(figsize=(1, 1))
+        fig.text(0.5, 0.5, "εa q (kPa) 0.5")
+        fig.canvas.draw()  # loads the font and fills the text layout cache
+        plt.close(fig)
+    except Exception:  # best effort: a real plot reports any problem itself
+        pass
+
+
+def warm_up() -> None:
+    """Import matplotlib and load its fonts in a background thread (once per process)."""
+    global _warm_thread
+    with _warm_lock:
+        if _warm_thread is None:
+            _warm_thread = threading.Thread(target=_warm_up_body, name="ctt-plots-warm-up", daemon=True)
+            _warm_thread.start()
+
+
+def pyplot() -> Any:
+    """matplotlib.pyplot on the Agg backend (imported on first use; waits for :func:`warm_up`)."""
+    with _warm_lock:
+        thread = _warm_thread
+    if thread is not None:
+        thread.join()
+    return _import_pyplot()
+
+
+runner.add_solver_start_hook(warm_up)
+
+
+def plot_stress_strain(table: pd.DataFrame, ax: Optional[Axes] = None, label: str = "") -> Axes:
     """Deviator stress q (kPa) against axial strain (%)."""
-    ax = ax or plt.gca()
+    ax = ax or pyplot().gca()
     shear = table[table["stage"] == "shear"]
     ax.plot(100 * shear["eps_a"], shear["q"] / 1e3, label=label or None)
     ax.set_xlabel("axial strain εa (%)")
@@ -23,9 +77,9 @@ def plot_stress_strain(table: pd.DataFrame, ax: Optional[plt.Axes] = None, label
     return ax
 
 
-def plot_volumetric(table: pd.DataFrame, ax: Optional[plt.Axes] = None, label: str = "") -> plt.Axes:
+def plot_volumetric(table: pd.DataFrame, ax: Optional[Axes] = None, label: str = "") -> Axes:
     """Volumetric strain (%, compression positive) against axial strain (%)."""
-    ax = ax or plt.gca()
+    ax = ax or pyplot().gca()
     shear = table[table["stage"] == "shear"]
     ax.plot(100 * shear["eps_a"], 100 * shear["eps_v"], label=label or None)
     ax.axhline(0, color="0.6", lw=0.8)
@@ -37,11 +91,12 @@ def plot_volumetric(table: pd.DataFrame, ax: Optional[plt.Axes] = None, label: s
 
 def save_test_plot(table: pd.DataFrame, path: Path, title: str) -> Path:
     """The two standard panels in one PNG."""
+    plt = pyplot()
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(6, 7), sharex=True)
     plot_stress_strain(table, top)
     plot_volumetric(table, bottom)
     fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
+    fig.subplots_adjust(**_MARGINS)
+    fig.savefig(path, dpi=130, pil_kwargs={"compress_level": 1})  # fast zlib level: 3x faster encode
     plt.close(fig)
     return path

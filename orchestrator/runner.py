@@ -11,6 +11,7 @@ import os
 import re
 import shutil
 import subprocess
+import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -25,6 +26,12 @@ INSTALL_HINT = {
     "yade": "install it with: sudo apt-get update && sudo apt-get install -y yade (or set CTT_YADE)",
 }
 _ERROR = re.compile(r"^ERROR.*$", re.MULTILINE)
+#: Open MPI settings for a single-process run: no helper daemon, and only the self transport (one
+#: process talks to nobody). Open MPI's default start probes the machine's hardware and network
+#: for about 0.3 s; with these it takes about 0.03 s. Other MPI libraries ignore OMPI_* variables,
+#: and a variable the user has set is left alone.
+SINGLE_PROCESS_MPI_ENV = (("OMPI_MCA_ess_singleton_isolated", "1"), ("OMPI_MCA_pml", "ob1"),
+                          ("OMPI_MCA_btl", "self"))
 
 
 @dataclass(frozen=True)
@@ -34,6 +41,22 @@ class SolverCommand:
     engine: str
     argv: list[str]
     expected: tuple[str, ...]
+    #: variables added to the environment of the solver process
+    env: tuple[tuple[str, str], ...] = ()
+
+    def environment(self) -> dict[str, str]:
+        """The solver process's environment: ours, plus ``env`` where we have not set a variable."""
+        return {**dict(self.env), **os.environ}
+
+
+_solver_start_hooks: list[Callable[[], None]] = []
+
+
+def add_solver_start_hook(hook: Callable[[], None]) -> None:
+    """Call ``hook()`` each time a solver process has started (work to overlap with the solver,
+    e.g. imports needed after it; a hook must return at once, starting a thread if it has more to do)."""
+    if hook not in _solver_start_hooks:
+        _solver_start_hooks.append(hook)
 
 
 def find_binary(engine: str) -> str:
@@ -57,7 +80,8 @@ def liggghts_command(deck: str, np: int = 1) -> SolverCommand:
     stdbuf = shutil.which("stdbuf")
     if stdbuf:
         argv = [stdbuf, "-oL", *argv]
-    return SolverCommand("liggghts", argv, ("table_shear.txt", "log.liggghts"))
+    return SolverCommand("liggghts", argv, ("table_shear.txt", "log.liggghts"),
+                         env=SINGLE_PROCESS_MPI_ENV if np == 1 else ())
 
 
 def yade_command(script: str) -> SolverCommand:
@@ -68,8 +92,10 @@ def yade_command(script: str) -> SolverCommand:
 def solver_version(engine: str) -> str:
     """The solver's version line (best effort)."""
     flag = "-h" if engine == "liggghts" else "--version"
+    env = {**dict(SINGLE_PROCESS_MPI_ENV), **os.environ} if engine == "liggghts" else None
     try:
-        out = subprocess.run([find_binary(engine), flag], capture_output=True, text=True, timeout=60).stdout
+        out = subprocess.run([find_binary(engine), flag], capture_output=True, text=True, timeout=60,
+                             env=env).stdout
     except (OSError, subprocess.TimeoutExpired, SolverNotFound):
         return "unknown"
     match = re.search(r"LIGGGHTS \(Version ([^)]*)\)", out) or re.search(r"Yade version: (\S+)", out)
@@ -88,22 +114,25 @@ def execute(run: RunDir, command: SolverCommand, timeout: float,
     run.write_status(state="running", command=command.argv, started=time.time(), reason=None)
     start = time.perf_counter()
     with open(stdout_path, "w") as out, open(stderr_path, "w") as err:
-        proc = subprocess.Popen(command.argv, cwd=run.path, stdout=out, stderr=err, stdin=subprocess.DEVNULL)
+        proc = subprocess.Popen(command.argv, cwd=run.path, stdout=out, stderr=err, stdin=subprocess.DEVNULL,
+                                env=command.environment())
+        # A thread blocks in wait() so that the exit is seen at once (Popen.wait(timeout) polls, up to
+        # 50 ms late); this thread polls the progress and the timeout meanwhile.
+        exited = threading.Event()
+        threading.Thread(target=lambda: (proc.wait(), exited.set()), daemon=True).start()
+        for hook in _solver_start_hooks:
+            hook()
         try:
-            while True:
-                try:
-                    proc.wait(timeout=poll_seconds)
-                    break
-                except subprocess.TimeoutExpired:
-                    if on_poll:
-                        on_poll()
-                    if time.perf_counter() - start > timeout:
-                        proc.kill()
-                        proc.wait()
-                        elapsed = time.perf_counter() - start
-                        run.write_status(state="failed", reason=f"timed out after {timeout:g} s",
-                                         solver_seconds=elapsed)
-                        raise SolverFailed(f"{command.engine} timed out after {timeout:g} s", run.path)
+            while not exited.wait(poll_seconds):
+                if on_poll:
+                    on_poll()
+                if time.perf_counter() - start > timeout:
+                    proc.kill()
+                    proc.wait()
+                    elapsed = time.perf_counter() - start
+                    run.write_status(state="failed", reason=f"timed out after {timeout:g} s",
+                                     solver_seconds=elapsed)
+                    raise SolverFailed(f"{command.engine} timed out after {timeout:g} s", run.path)
         except KeyboardInterrupt:
             proc.kill()
             proc.wait()
