@@ -13,7 +13,7 @@ SMOKE = ROOT / "configs" / "smoke.yaml"
 #: case -> (config, engine)
 CASES = {"smoke": (SMOKE, "liggghts"), "smoke_yade": (SMOKE, "yade")}
 COMPARED = {
-    "liggghts": ("in.triaxial", "plan.json", "particles.data", "top.stl"),
+    "liggghts": ("in.triaxial", "plan.json", "particles.data", "top.stl", "bot.stl"),
     "yade": ("triaxial.py", "params.json", "plan.json"),
 }
 

@@ -73,6 +73,7 @@ def render(spec_dict: dict[str, Any], plan: Plan, packing: PreparedPacking, spec
     return {
         DECK: deck,
         "particles.data": data_file(packing, plan, spec_dict["particles"]["density"]),
+        "bot.stl": platen_stl("bot", plan.platen_half, 0.0),
         "top.stl": platen_stl("top", plan.platen_half, plan.column_height),
         "plan.json": json.dumps(plan.to_dict(), indent=2) + "\n",
     }
