@@ -7,6 +7,7 @@ use. :func:`warm_up` does both in a background thread; it runs whenever a solver
 
 from __future__ import annotations
 
+import os
 import threading
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Optional
@@ -35,6 +36,12 @@ def _import_pyplot() -> Any:
 
 
 def _warm_up_body() -> None:
+    try:
+        # lowest CPU priority (Linux: per thread), so that on a busy machine the warm-up takes only
+        # idle time and never slows the solver it overlaps with
+        os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), 19)
+    except (AttributeError, OSError):
+        pass
     try:
         plt = _import_pyplot()
         fig = plt.figure(figsize=(1, 1))
