@@ -73,6 +73,11 @@ def finish(run: RunDir) -> tuple[pd.DataFrame, dict]:
     summary = analysis.summarize(table)
     (run.path / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     plots.save_test_plot(table, run.path / "plot.png", run.path.name)
+    from .parsing.membrane import has_membrane, membrane_profiles, membrane_table
+
+    if has_membrane(run.path):
+        membrane_table(run.path, table).to_csv(run.path / "membrane.csv", index=False)
+        membrane_profiles(run.path, table).to_csv(run.path / "membrane_profile.csv", index=False)
     return table, summary
 
 

@@ -141,7 +141,9 @@ def size_classes(spec: Spec) -> list[tuple[float, int]]:
 def make_plan(spec: Spec, classes: list[tuple[float, int]] | None = None) -> Plan:
     """Derive the plan. ``classes`` (diameter, count) overrides the spec's distribution,
     for a packing read from a file."""
-    p, c, s, b = spec.particles, spec.contact, spec.sample, spec.boundary
+    p, c, s = spec.particles, spec.contact, spec.sample
+    # the rigid Lamé wall of the isotropic stage (and of shear, unless the membrane replaces it)
+    b = spec.boundary if spec.boundary.type == "lame_wall" else spec.boundary.isotropic_wall
     iso, shear = spec.stages.isotropic, spec.stages.shear
     classes = classes if classes is not None else size_classes(spec)
     n = sum(k for _, k in classes)

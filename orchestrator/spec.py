@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Annotated, Literal, Optional
+from typing import Annotated, Literal, Optional, Union
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
@@ -178,7 +178,31 @@ class LameWall(Strict):
     control_interval: Annotated[int, Field(ge=10, le=100_000)] = 50
 
 
-Boundary = Annotated[LameWall, Field(discriminator="type")]
+class Membrane(Strict):
+    """Flexible membrane of bonded spheres (seed 000 §3, after de Bono et al. 2012, Qu et al. 2019).
+
+    The sample is generated and compressed isotropically inside the rigid ``isotropic_wall``
+    (seed 000 §3a-b); the wall is then replaced by a closed hexagonal packing of equal spheres
+    (``ratio`` = sample diameter / membrane-sphere diameter), bonded to their neighbours with
+    normal and shear stiffness ``bond_kn``, ``bond_ks`` (N/m) and a bond strength (Pa, over the
+    sphere's cross-section), loaded by the cell pressure (seed 000 Eq. 1 with the 1/3).
+    Membrane-grain contacts are frictionless, with the wall stiffness of ``contact.wall``.
+    ``mass_scale``: membrane-sphere density over the grain density (None: the smallest factor
+    that keeps the grains' time step).
+    """
+
+    type: Literal["membrane"]
+    ratio: Annotated[float, Field(ge=8, le=200)] = 40.0
+    bond_kn: Positive = 500.0
+    bond_ks: Positive = 500.0
+    bond_strength: Positive = 10.0e6
+    mass_scale: Optional[Annotated[float, Field(ge=1, le=1e6)]] = None
+    equilibration_tolerance: Annotated[float, Field(gt=0, lt=0.5)] = 0.05
+    isotropic_wall: LameWall = LameWall(type="lame_wall", youngs_modulus=1.0e10, poisson_ratio=0.3,
+                                        thickness=2.0e-3)
+
+
+Boundary = Annotated[Union[LameWall, Membrane], Field(discriminator="type")]
 
 
 class Isotropic(Strict):
@@ -271,6 +295,12 @@ class Spec(Strict):
         if self.stages.shear.snapshot_interval < self.stages.shear.output_interval:
             fail("stages.shear.snapshot_interval", self.stages.shear.snapshot_interval,
                  "a strain interval no smaller than stages.shear.output_interval")
+        if self.boundary.type == "membrane":
+            if self.engine != "yade":
+                fail("boundary.type", "membrane", "lame_wall with engine liggghts: the membrane runs in YADE only "
+                     "so far (Debian's LIGGGHTS has harmonic bonds but no bond breaking)")
+            if self.contact.law != "linear":
+                fail("contact.law", self.contact.law, "'linear' with the membrane boundary")
         if self.engine == "yade":
             _check_yade(self.contact)
         return self

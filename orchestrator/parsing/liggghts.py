@@ -123,8 +123,15 @@ def read_contact_forces(run_dir: Path) -> pd.DataFrame | None:
 
 def parse_run(run_dir: Path) -> pd.DataFrame:
     """The canonical table of a LIGGGHTS run directory (isotropic rows, then shear rows)."""
+    from .membrane import equal_volume_radii, has_membrane
+
     plan = json.loads((run_dir / "plan.json").read_text())
     h0, r0 = shear_reference(run_dir)
+    shear = read_raw_table(run_dir / "table_shear.txt")
+    if has_membrane(run_dir) and len(shear):
+        # the sample volume comes from the triangulated membrane: its equal-volume radius
+        shear["wall_radius"] = equal_volume_radii(run_dir, shear)
+        r0 = float(shear["wall_radius"].iloc[0])
     solids = sum(math.pi / 6 * t["diameter"] ** 3 * t["count"] for t in plan["sizes"])
     common = dict(h0=h0, r0=r0, dt=plan["timestep"], solid_volume=solids, n_particles=plan["n_particles"],
                   sigma3=plan["sigma3"], d_mean=plan["d_mean"], m_mean=plan["m_mean"])
@@ -134,7 +141,6 @@ def parse_run(run_dir: Path) -> pd.DataFrame:
         iso = read_raw_table(iso_path)
         if len(iso):
             frames.append(canonical_table(iso, "isotropic", **common))
-    shear = read_raw_table(run_dir / "table_shear.txt")
     if len(shear):
         frames.append(canonical_table(shear, "shear", forces=read_contact_forces(run_dir), **common))
     if not frames:

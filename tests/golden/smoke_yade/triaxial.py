@@ -1,4 +1,4 @@
-# ctt smoke (be68ee3e): conventional triaxial test for YADE, rendered by ctt -- re-render, do not edit.
+# ctt smoke (32e26085): conventional triaxial test for YADE, rendered by ctt -- re-render, do not edit.
 # Run with: yade -n -x triaxial.py   (YADE's own Python; every number is read from params.json).
 # Stages: generation -> servo-controlled isotropic compression -> strain-controlled shear.
 # Outputs use the file formats of ctt's LIGGGHTS deck, so one parser reads both engines:
@@ -27,7 +27,7 @@ def say(text):
 def setup():
     """Read the parameters and build the scene (module globals, used by the functions below)."""
     global P, DT, N, CONTROL, SAMPLE, SIGMA3, PANELS, FACTOR, THICK
-    global MATS, BOTTOM, TOP, PANEL_IDS, NORMALS, SAMPLER, LAME
+    global MATS, BOTTOM, TOP, PANEL_IDS, NORMALS, SAMPLER, LAME, MEMBRANE
     P = json.load(open("params.json"))
     DT = P["timestep"]
     N = len(P["grains"])
@@ -40,12 +40,17 @@ def setup():
     MATS, BOTTOM, TOP, PANEL_IDS, NORMALS = build()
     SAMPLER = Sampler()
     LAME = LameWall()
+    MEMBRANE = MembraneBoundary()
 
 
 def build():
+    M = P["membrane"]
     if P["law"] == "linear":  # spring-dashpot (LIGGGHTS hooke/stiffness, absolute damping)
+        # young/poisson only matter for grain-membrane contacts (FrictPhys: k = 2 E1R1 E2R2/(E1R1 + E2R2))
+        elastic = [dict(young=y, poisson=M["grain_poisson"]) for y in M["grain_young"]] + [{}] if M else \
+            [{} for _ in P["materials"]]
         mats = [O.materials.append(ViscElMat(kn=m["kn"], ks=m["ks"], cn=m["cn"], cs=m["cs"], density=P["density"],
-                                             frictionAngle=0.0)) for m in P["materials"]]
+                                             frictionAngle=0.0, **e)) for m, e in zip(P["materials"], elastic)]
         ip2 = Ip2_ViscElMat_ViscElMat_ViscElPhys(label="ip2")
         law = Law2_ScGeom_ViscElPhys_Basic()
     else:  # Hertz-Mindlin (LIGGGHTS hertz)
@@ -71,11 +76,16 @@ def build():
                                                 orientation=Quaternion((0, 0, 1), theta), fixed=True,
                                                 material=wall_mat)))
         normals.append(n)
+    ip2s, laws = [ip2], [law]
+    sphere_geom = Ig2_Sphere_Sphere_ScGeom()
+    if M:  # bonded membrane spheres (CohFrictPhys, no moments) and frictionless grain-membrane contacts
+        sphere_geom = Ig2_Sphere_Sphere_ScGeom6D()
+        ip2s += [Ip2_CohFrictMat_CohFrictMat_CohFrictPhys(), Ip2_FrictMat_FrictMat_FrictPhys()]
+        laws += [Law2_ScGeom6D_CohFrictPhys_CohesionMoment(), Law2_ScGeom_FrictPhys_CundallStrack()]
     O.engines = [
         ForceResetter(),
         InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Wall_Aabb(), Bo1_Box_Aabb()], verletDist=P["verlet_distance"]),
-        InteractionLoop([Ig2_Sphere_Sphere_ScGeom(), Ig2_Wall_Sphere_ScGeom(), Ig2_Box_Sphere_ScGeom()], [ip2],
-                        [law]),
+        InteractionLoop([sphere_geom, Ig2_Wall_Sphere_ScGeom(), Ig2_Box_Sphere_ScGeom()], ip2s, laws),
         NewtonIntegrator(damping=P["newton_damping"], label="newton"),
         PyRunner(iterPeriod=SAMPLE, command="SAMPLER.sample()", label="sampler"),
     ]
@@ -103,7 +113,10 @@ def apothem():
 
 
 def radius():
-    """Equal-area radius of the polygonal wall (its volume is pi R^2 h exactly)."""
+    """Equal-area radius of the polygonal wall (its volume is pi R^2 h exactly); with the membrane
+    installed, the mean inner radius of its spheres (ctt recomputes the volume from membrane.dump)."""
+    if MEMBRANE.ids:
+        return MEMBRANE.mean_inner_radius()
     return FACTOR * apothem()
 
 
@@ -121,6 +134,8 @@ def platen_forces():
 
 
 def radial_force():
+    if MEMBRANE.ids:
+        return MEMBRANE.grain_force()
     total = 0.0
     for body, n in zip(PANEL_IDS, NORMALS):
         f = O.forces.f(body)
@@ -156,8 +171,10 @@ class Sampler(object):
         r, h = radius(), z_top() - z_bottom()
         area = math.pi * r * r
         ftop, fbot = platen_forces()
-        for store, value in ((self.top, ftop / area), (self.bot, fbot / area),
-                             (self.rad, radial_force() / (2 * math.pi * r * h))):
+        stores = [(self.top, ftop / area), (self.bot, fbot / area)]
+        if not MEMBRANE.ids:  # with the membrane the radial force is measured at control instants only
+            stores.append((self.rad, radial_force() / (2 * math.pi * r * h)))
+        for store, value in stores:
             store.append(value)
             if len(store) > self.window:
                 del store[0]
@@ -178,6 +195,10 @@ def clamp(value, cap):
 def set_platen_velocity(v_top, v_bottom):
     O.bodies[TOP].state.vel = Vector3(0, 0, v_top)
     O.bodies[BOTTOM].state.vel = Vector3(0, 0, v_bottom)
+    if MEMBRANE.ids:  # the end rows follow the platens axially, with no lateral displacement
+        for body, end in zip(MEMBRANE.ids, P["membrane"]["end"]):
+            if end:
+                O.bodies[body].state.vel = Vector3(0, 0, v_top if end > 0 else v_bottom)
 
 
 class LameWall(object):
@@ -195,6 +216,130 @@ class LameWall(object):
         for body, n in zip(PANEL_IDS, NORMALS):
             O.bodies[body].state.vel = Vector3(speed * n[0], speed * n[1], 0)
 
+
+
+class MembraneBoundary(object):
+    """The flexible membrane of seed 000 §3: bonded spheres replacing the rigid wall after the
+    isotropic stage, loaded by the cell pressure over the triangles of the current surface,
+    F_i = -sigma3 sum_j n_j A_j / 3 (seed 000 Eq. 1 with the 1/3; updated every control interval,
+    held as permanent forces)."""
+
+    def __init__(self):
+        self.ids = []
+        self.triangles = None
+        self.pressure_force_free = 0.0
+        self.top_row, self.bottom_row = [], []
+
+    def install(self):
+        import numpy as np
+
+        M = P["membrane"]
+        d = M["diameter"]
+        centre_radius = radius() + 0.5 * d
+        zb, zt = z_bottom(), z_top()
+        for body in PANEL_IDS:
+            O.bodies.erase(body)
+        del PANEL_IDS[:]
+        mat = O.materials.append(CohFrictMat(young=M["young"], poisson=M["poisson"], density=M["density"],
+                                             frictionAngle=0.0, isCohesive=True, momentRotationLaw=False))
+        for theta, zeta, end in zip(M["theta"], M["zeta"], M["end"]):
+            pos = (centre_radius * math.cos(theta), centre_radius * math.sin(theta), zb + 0.5 * d + zeta * (zt - zb - d))
+            body = utils.sphere(pos, 0.5 * d, material=mat)
+            if end:
+                body.state.blockedDOFs = "xyzXYZ"
+            self.ids.append(O.bodies.append(body))
+        for end, body in zip(M["end"], self.ids):
+            (self.top_row if end > 0 else self.bottom_row if end < 0 else []).append(body)
+        for i, j in M["bonds"]:
+            inter = utils.createInteraction(self.ids[i], self.ids[j])
+            ph = inter.phys
+            ph.kn, ph.ks = M["bond_kn"], M["bond_ks"]
+            ph.normalAdhesion = ph.shearAdhesion = M["bond_force"]
+            ph.cohesionBroken, ph.fragile, ph.momentRotationLaw = False, True, False
+            ph.unp = inter.geom.penetrationDepth  # the installed distance is the bond's rest length
+        self.triangles = np.array(M["triangles"], dtype=int)
+        with open("membrane_installed.dump", "w") as handle:  # as installed, before any step
+            write_membrane(handle)
+        O.step()  # lets the force container grow to the new bodies before permanent forces are set
+        self.update()
+        run_chunk(CONTROL - 1)  # back on the control-interval grid (outputs fall on multiples of it)
+        self.update()
+        say("CTT_MEMBRANE_INSTALLED R %.15g z_bottom %.15g z_top %.15g spheres %d bonds %d" % (
+            centre_radius - 0.5 * d, zb, zt, len(self.ids), len(M["bonds"])))
+
+    def positions(self):
+        import numpy as np
+
+        return np.array([tuple(O.bodies[i].state.pos) for i in self.ids])
+
+    def update(self):
+        import numpy as np
+
+        # the cell pressure acts on the membrane's inner surface (where it meets the grains):
+        # the triangles of the centres moved inward by d/2, so the grains feel sigma3 itself
+        pos = self.positions()
+        rho = np.hypot(pos[:, 0], pos[:, 1])[:, None]
+        pos[:, :2] -= 0.5 * P["membrane"]["diameter"] * pos[:, :2] / rho
+        t = self.triangles
+        doubled_area_normals = np.cross(pos[t[:, 1]] - pos[t[:, 0]], pos[t[:, 2]] - pos[t[:, 0]])
+        nodal = np.zeros_like(pos)
+        for k in range(3):
+            np.add.at(nodal, t[:, k], doubled_area_normals)
+        nodal *= -SIGMA3 / 6.0  # (2 A n) / 2 per triangle, a third to each vertex, inward
+        free = np.array(P["membrane"]["end"]) == 0
+        radial = -(nodal[:, 0] * pos[:, 0] + nodal[:, 1] * pos[:, 1]) / rho[:, 0]
+        self.pressure_force_free = float(radial[free].sum())  # inward radial load on the free rows
+        for body, f in zip(self.ids, nodal):
+            O.forces.setPermF(body, Vector3(float(f[0]), float(f[1]), float(f[2])))
+
+    def grain_force(self, free_only=False):
+        """Total outward radial force the grains exert on the membrane (N); ``free_only``: on the
+        rows that are free to move (not the end rows held by the platens)."""
+        total = 0.0
+        ends = P["membrane"]["end"]
+        for body, end in zip(self.ids, ends):
+            if free_only and end:
+                continue
+            b = O.bodies[body]
+            p = b.state.pos
+            r = math.hypot(p[0], p[1])
+            for inter in b.intrs():
+                other = inter.id1 if inter.id2 == body else inter.id2
+                if other >= N or not inter.isReal:
+                    continue
+                f = inter.phys.normalForce + inter.phys.shearForce  # on id2
+                if inter.id1 == body:
+                    f = -f
+                total += (f[0] * p[0] + f[1] * p[1]) / r
+        return total
+
+    def transmitted_pressure(self):
+        """The pressure the free membrane transmits to the grains: sigma3 times the ratio of the
+        grains' radial force on the free rows to the cell-pressure load on those rows (Pa)."""
+        if self.pressure_force_free <= 0:
+            return 0.0
+        return SIGMA3 * self.grain_force(free_only=True) / self.pressure_force_free
+
+    def axial_force(self):
+        """Axial force the membrane carries between the platens (N, compression positive): a
+        compressed membrane pushes its top row up and its bottom row down."""
+        top = sum(O.forces.f(i)[2] for i in self.top_row)
+        bottom = -sum(O.forces.f(i)[2] for i in self.bottom_row)
+        return 0.5 * (top + bottom)
+
+    def intact_bonds(self):
+        count = 0
+        for i, j in P["membrane"]["bonds"]:
+            inter = O.interactions[self.ids[i], self.ids[j]]
+            if inter is not None and inter.isReal and not inter.phys.cohesionBroken:
+                count += 1
+        return count
+
+    def mean_inner_radius(self):
+        pos = self.positions()
+        import numpy as np
+
+        return float(np.mean(np.hypot(pos[:, 0], pos[:, 1]))) - 0.5 * P["membrane"]["diameter"]
 
 
 # ---------------------------------------------------------------- outputs
@@ -235,6 +380,19 @@ def write_particles(handle, columns="full"):
             values = (s.pos[0], s.pos[1], s.pos[2], b.shape.radius)
         lines.append("%d %d " % (i + 1, cls) + " ".join("%.9g" % v for v in values))
     dump_header(handle, N, PARTICLE_HEADER if columns == "full" else "id type x y z radius")
+    handle.write("\n".join(lines) + "\n")
+    handle.flush()
+
+
+def write_membrane(handle):
+    """Membrane sphere centres (ids after the grains' ids, type = grain types + 2)."""
+    lines = []
+    kind = len(P["materials"]) + 1
+    for k, body in enumerate(MEMBRANE.ids):
+        s = O.bodies[body].state
+        lines.append("%d %d %.12g %.12g %.12g %.9g" % (k + 1, kind, s.pos[0], s.pos[1], s.pos[2],
+                                                     0.5 * P["membrane"]["diameter"]))
+    dump_header(handle, len(lines), "id type x y z radius")
     handle.write("\n".join(lines) + "\n")
     handle.flush()
 
@@ -342,31 +500,68 @@ def isotropic():
     write_state("isotropic.dump")
 
 
+def membrane_stage():
+    """Seed 000 §3c-d: replace the rigid wall by the membrane, then let the radial stress on the
+    grains converge to the cell pressure while the platen servo holds sigma3."""
+    say("CTT_STAGE membrane")
+    MEMBRANE.install()
+    SAMPLER.servo = True
+    tol = P["membrane"]["equilibration_tolerance"]
+    settled = False
+    for _ in range(P["iso_max_chunks"]):
+        run_chunk(CONTROL)
+        MEMBRANE.update()
+        sigma_r = MEMBRANE.transmitted_pressure()
+        platens = (SAMPLER.mean(SAMPLER.top), SAMPLER.mean(SAMPLER.bot))
+        if abs(sigma_r / SIGMA3 - 1) < tol and all(abs(s / SIGMA3 - 1) < P["iso_tolerance"] for s in platens):
+            settled = True
+            break
+    if not settled:
+        say("CTT_WARNING membrane stage reached max_steps without the radial stress converging")
+    SAMPLER.servo = False
+    say("CTT_MEMBRANE_DONE sr %.9g bonds %d of %d" % (sigma_r, MEMBRANE.intact_bonds(), len(P["membrane"]["bonds"])))
+
+
 def shear():
     h0, r0 = z_top() - z_bottom(), radius()
     say("CTT_STAGE shear h0 %.15g R0 %.15g" % (h0, r0))
     rate = P["strain_rate"]
-    set_platen_velocity(-0.5 * rate * h0, 0.5 * rate * h0)
     table = Table("table_shear.txt")
     forces = open("contact_forces.dump", "w")
     contacts = open("contacts.dump", "w")
     particles = open("particles.dump", "w")
+    membrane = open("membrane.dump", "w") if MEMBRANE.ids else None
+    membrane_table = open("table_membrane.txt", "w", buffering=1) if MEMBRANE.ids else None
+    if membrane_table:
+        membrane_table.write("step axial_force radial_force transmitted_pressure intact_bonds\n")
 
     def outputs(start=False):
         if start or O.iter % P["output_steps"] == 0:
             table.row()
             write_contacts(forces, full=False)
+            if membrane:
+                write_membrane(membrane)
+                membrane_table.write("%d %.15g %.15g %.15g %d\n" % (
+                    O.iter, MEMBRANE.axial_force(), radial_force(), MEMBRANE.transmitted_pressure(),
+                    MEMBRANE.intact_bonds()))
         if start or O.iter % P["snapshot_steps"] == 0:
             write_contacts(contacts, full=True)
             write_particles(particles)
 
     outputs(start=True)  # the reference row of the shear stage (eps_a = 0)
-    for _ in range(P["shear_chunks"]):
-        run_chunk(CONTROL)
-        outputs()
-        LAME.update()
-    for handle in (forces, contacts, particles):
-        handle.close()
+    for phase in P["shear_phases"]:  # loading (+1), or the unloading half of an unload-reload cycle (-1)
+        v = phase["direction"] * 0.5 * rate * h0
+        set_platen_velocity(-v, v)
+        for _ in range(phase["chunks"]):
+            run_chunk(CONTROL)
+            outputs()
+            if MEMBRANE.ids:
+                MEMBRANE.update()
+            else:
+                LAME.update()
+    for handle in (forces, contacts, particles, membrane, membrane_table):
+        if handle:
+            handle.close()
     table.close()
     say("CTT_DONE steps %d" % O.iter)
 
@@ -376,6 +571,8 @@ def main():
     say("CTT_YADE %s (%s): %d grains, dt %.6g s" % (P["name"], P["spec_hash"], N, DT))
     generation()
     isotropic()
+    if P["membrane"]:
+        membrane_stage()
     shear()
 
 
