@@ -18,7 +18,8 @@ from .errors import CttError, SpecError
 from .packing import PackingError
 from .parsing.liggghts import parse_run
 from .rundir import RunDir, run_dir_for
-from .runner import SolverCommand, execute, liggghts_command, solver_version, tail_last_line, yade_command
+from .runner import (SolverCommand, execute, liggghts_command, solver_version, tail_last_line, version_from_output,
+                     yade_command)
 from .spec import Spec
 from .specio import _merge, load_spec, parse_spec, spec_hash, spec_to_dict
 
@@ -131,7 +132,7 @@ def run_loaded(spec: Spec, runs_root: Path, *, source: str = "<spec>", force: bo
         print(f"ctt: {run.path.name} was made by another version of ctt; kept as {old.name}, running again",
               file=sys.stderr)
     run.write_inputs(rendered.files, spec_to_dict(spec))
-    run.write_status(state="running", engine=spec.engine, solver_version=solver_version(spec.engine),
+    run.write_status(state="running", engine=spec.engine, solver_version=None,
                      spec_hash=rendered.spec_hash, np=np, created=time.time())
     poll, close = _progress_callback(run, spec.stages.shear.target_axial_strain, quiet)
     wall_start = time.perf_counter()
@@ -145,6 +146,9 @@ def run_loaded(spec: Spec, runs_root: Path, *, source: str = "<spec>", force: bo
         run.write_status(state="failed", reason=f"parsing failed: {exc}")
         raise
     stdout = (run.path / "stdout.txt").read_text(errors="replace")
+    # the version the solver printed as it started (asking it again would cost a second launch)
+    version = version_from_output(spec.engine, stdout) or solver_version(spec.engine)
+    run.write_status(solver_version=version)
     warnings = [line.strip() for line in stdout.splitlines() if line.startswith(("CTT_WARNING", "WARNING"))]
     run.write_status(state="finished", reason=None, solver_seconds=solver_seconds, warnings=warnings,
                      total_seconds=time.perf_counter() - wall_start)

@@ -89,6 +89,16 @@ def yade_command(script: str) -> SolverCommand:
     return SolverCommand("yade", [find_binary("yade"), "-n", "-x", script], ("table_shear.txt",))
 
 
+def version_from_output(engine: str, text: str) -> Optional[str]:
+    """The version the solver printed at start-up (first lines of its stdout), if any."""
+    head = text[:4000]
+    if engine == "liggghts":
+        match = re.search(r"LIGGGHTS \(Version ([^)]*)\)", head)
+        return match.group(1) if match else None
+    match = re.search(r"Welcome to Yade (\S+)", head)
+    return f"YADE {match.group(1)}" if match else None
+
+
 def solver_version(engine: str) -> str:
     """The solver's version line (best effort)."""
     flag = "-h" if engine == "liggghts" else "--version"
