@@ -1,4 +1,4 @@
-"""Command line: ctt validate | render | run | summarize."""
+"""Command line: ctt validate | render | run | series | report | compare | summarize."""
 
 from __future__ import annotations
 
