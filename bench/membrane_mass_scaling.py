@@ -26,7 +26,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from orchestrator.api import render_spec, run_loaded  # noqa: E402
-from orchestrator.specio import _merge, load_spec, parse_spec, spec_to_dict  # noqa: E402
+from orchestrator.specio import merge, load_spec, parse_spec, spec_to_dict  # noqa: E402
 
 CONFIG = ROOT / "configs" / "smoke_membrane.yaml"
 
@@ -36,7 +36,7 @@ def main() -> None:
     scaled_params = json.loads(render_spec(base, str(CONFIG)).files["params.json"])
     scale = scaled_params["membrane"]["mass_scale"]
     dt = scaled_params["timestep"]
-    unscaled = parse_spec(_merge(spec_to_dict(base), {
+    unscaled = parse_spec(merge(spec_to_dict(base), {
         "name": "smoke_membrane_unscaled", "boundary": {"mass_scale": 1.0}}), "unscaled")
     results = {}
     with tempfile.TemporaryDirectory() as tmp:

@@ -21,7 +21,7 @@ from .rundir import RunDir, run_dir_for
 from .runner import (SolverCommand, execute, liggghts_command, solver_version, tail_last_line, version_from_output,
                      yade_command)
 from .spec import Spec
-from .specio import _merge, load_spec, parse_spec, spec_hash, spec_to_dict
+from .specio import merge, load_spec, parse_spec, spec_hash, spec_to_dict
 
 DEFAULT_TIMEOUT = 6 * 3600.0
 
@@ -64,7 +64,7 @@ def with_engine(spec: Spec, engine: Optional[str], source: str) -> Spec:
     """The spec with its engine replaced (validated again, with the same one-line errors)."""
     if engine is None or engine == spec.engine:
         return spec
-    return parse_spec(_merge(spec_to_dict(spec), {"engine": engine}), source)
+    return parse_spec(merge(spec_to_dict(spec), {"engine": engine}), source)
 
 
 def finish(run: RunDir) -> tuple[pd.DataFrame, dict]:

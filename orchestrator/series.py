@@ -33,12 +33,11 @@ from pathlib import Path
 from typing import Any, Literal, Optional, Sequence, Union
 
 import pandas as pd
-import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from .errors import CttError, SpecError
 from .spec import Spec
-from .specio import _StrictLoader, parse_spec, spec_to_dict
+from .specio import merge, parse_spec, read_yaml, spec_to_dict
 
 Scalar = Union[float, int, str, bool]
 
@@ -86,14 +85,6 @@ def _nested(key: str, value: Any) -> dict[str, Any]:
     return out
 
 
-def _merge(base: dict[str, Any], update: dict[str, Any]) -> dict[str, Any]:
-    merged = dict(base)
-    for key, value in update.items():
-        merged[key] = _merge(merged[key], value) if isinstance(value, dict) and isinstance(merged.get(key), dict) \
-            else value
-    return merged
-
-
 def _combinations(sweep: dict[str, list[Scalar]], mode: str, source: str) -> list[dict[str, Scalar]]:
     keys = list(sweep)
     if mode == "zip":
@@ -135,8 +126,8 @@ def build_series(data: dict[str, Any], source: str, base_dir: Optional[Path] = N
     for i, values in enumerate(_combinations(final_sweep, final_mode, source)):
         update: dict[str, Any] = {"name": f"{base.name[:56]}-m{i + 1:02d}"}
         for key, value in values.items():
-            update = _merge(update, _nested(key, value))
-        member = parse_spec(_merge(base_dict, update), f"{source} (series member {i + 1}: {values})")
+            update = merge(update, _nested(key, value))
+        member = parse_spec(merge(base_dict, update), f"{source} (series member {i + 1}: {values})")
         series.members.append(Member(i + 1, values, member))
     return series
 
@@ -145,12 +136,7 @@ def load_series(path: Path, sweep: Optional[dict[str, list[Scalar]]] = None, mod
                 engine: Optional[str] = None) -> Series:
     """Read a series file (YAML: a spec plus an optional ``series:`` block)."""
     path = Path(path)
-    try:
-        data = yaml.load(path.read_text(), Loader=_StrictLoader)  # noqa: S506 (safe loader subclass)
-    except FileNotFoundError:
-        raise SpecError([f"{path}: file not found"]) from None
-    except yaml.YAMLError as exc:
-        raise SpecError([f"{path}: not valid YAML: {exc}"]) from None
+    data = read_yaml(path)
     if not isinstance(data, dict):
         raise SpecError([f"{path}: (top level) = {type(data).__name__}: allowed: a mapping of keys"])
     return build_series(data, str(path), path.parent, sweep, mode, engine)

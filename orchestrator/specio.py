@@ -100,31 +100,37 @@ def parse_spec(data: Any, source: str = "<spec>", base_dir: Path | None = None) 
     return spec
 
 
-def load_spec(path: str | Path) -> Spec:
-    """Read and validate a YAML spec file."""
+def read_yaml(path: str | Path) -> Any:
+    """The data of a YAML file (duplicate keys rejected, ``1e7`` a float); SpecError otherwise."""
     path = Path(path)
     if not path.is_file():
         raise SpecError([f"{path}: (file): no such file"])
     try:
-        data = yaml.load(path.read_text(), Loader=_StrictLoader)  # noqa: S506 (SafeLoader subclass)
+        return yaml.load(path.read_text(), Loader=_StrictLoader)  # noqa: S506 (SafeLoader subclass)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}" if mark else ""
         problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
         raise SpecError([f"{path}: (yaml){where}: {problem}"]) from None
-    return parse_spec(data, str(path), path.parent)
 
 
-def _merge(base: dict[str, Any], update: dict[str, Any]) -> dict[str, Any]:
+def load_spec(path: str | Path) -> Spec:
+    """Read and validate a YAML spec file."""
+    path = Path(path)
+    return parse_spec(read_yaml(path), str(path), path.parent)
+
+
+def merge(base: dict[str, Any], update: dict[str, Any]) -> dict[str, Any]:
+    """``base`` with ``update`` merged in recursively (nested mappings merged, other values replaced)."""
     out = dict(base)
     for key, value in update.items():
-        out[key] = _merge(out[key], value) if isinstance(value, dict) and isinstance(out.get(key), dict) else value
+        out[key] = merge(out[key], value) if isinstance(value, dict) and isinstance(out.get(key), dict) else value
     return out
 
 
 def rebuild(spec: Spec, update: dict[str, Any]) -> Spec:
     """A new spec with ``update`` merged in, validated again (model_copy would not validate)."""
-    return Spec.model_validate(_merge(spec_to_dict(spec), update))
+    return Spec.model_validate(merge(spec_to_dict(spec), update))
 
 
 def spec_to_dict(spec: Spec) -> dict[str, Any]:

@@ -7,7 +7,7 @@ from __future__ import annotations
 import pandas as pd
 import pytest
 
-from orchestrator.specio import _merge, load_spec, parse_spec, spec_to_dict
+from orchestrator.specio import merge, load_spec, parse_spec, spec_to_dict
 
 from .conftest import SMOKE, needs_liggghts, needs_yade
 
@@ -21,7 +21,7 @@ def gravity_runs(tmp_path_factory):
     from orchestrator.api import run_spec
 
     root = tmp_path_factory.mktemp("gravity")
-    data = _merge(spec_to_dict(load_spec(SMOKE)), {
+    data = merge(spec_to_dict(load_spec(SMOKE)), {
         "name": "smoke_gravity", "sample": {"generation": {"method": "gravity"}},
         "stages": {"shear": {"target_axial_strain": 0.01, "output_interval": 0.001, "snapshot_interval": 0.01}}})
     parse_spec(data, "gravity")  # valid

@@ -6,7 +6,7 @@ import pandas as pd
 import pytest
 
 from orchestrator.elastic import elastic_parameters
-from orchestrator.specio import _merge, load_spec, parse_spec, spec_to_dict
+from orchestrator.specio import merge, load_spec, parse_spec, spec_to_dict
 
 from .conftest import ENGINE_MARKS, SMOKE
 
@@ -22,7 +22,7 @@ def test_cycle_gives_a_stiffer_unload_reload_modulus(engine, tmp_path):
 
     from orchestrator.api import run_spec
 
-    data = _merge(spec_to_dict(load_spec(SMOKE)), {**CYCLE, "engine": engine})
+    data = merge(spec_to_dict(load_spec(SMOKE)), {**CYCLE, "engine": engine})
     parse_spec(data, "cycle")
     path = tmp_path / "cycle.yaml"
     path.write_text(yaml.safe_dump(data))
@@ -41,7 +41,7 @@ def test_cycle_gives_a_stiffer_unload_reload_modulus(engine, tmp_path):
 def test_cycle_must_lie_inside_the_shear_stage():
     from orchestrator.errors import SpecError
 
-    data = _merge(spec_to_dict(load_spec(SMOKE)), {"stages": {"shear": {
+    data = merge(spec_to_dict(load_spec(SMOKE)), {"stages": {"shear": {
         "unload_reload": {"at_axial_strain": 0.5, "amplitude": 0.01}}}})
     with pytest.raises(SpecError) as info:
         parse_spec(data, "c.yaml")

@@ -107,9 +107,9 @@ def _liggghts_hertz(e1, nu1, e2, nu2, r_star):
 @needs_yade
 @pytest.mark.solver
 def test_hertz_law_maps_to_liggghts_coefficients_at_grains_and_walls(tmp_path):
-    from orchestrator.specio import _merge
+    from orchestrator.specio import merge
 
-    spec = parse_spec(_merge(spec_to_dict(_yade_spec()), HERTZ), "hertz.yaml")
+    spec = parse_spec(merge(spec_to_dict(_yade_spec()), HERTZ), "hertz.yaml")
     got, plan = _probe(tmp_path, spec)
     r = got["grain_grain"]["radius"]
     e = 0.6
@@ -157,9 +157,9 @@ def test_params_are_plain_data_and_the_script_contains_no_spec_values():
     ({"contact": {"wall": {"kn": 3.0e5}}}, "contact.wall.kn"),
 ])
 def test_what_yade_cannot_represent_is_a_spec_error(update, key):
-    from orchestrator.specio import _merge
+    from orchestrator.specio import merge
 
-    data = _merge(spec_to_dict(_yade_spec()), update)
+    data = merge(spec_to_dict(_yade_spec()), update)
     with pytest.raises(SpecError) as info:
         parse_spec(data, "x.yaml")
     assert f"x.yaml: {key} = " in str(info.value)
