@@ -35,6 +35,7 @@ import yaml
 
 from . import analysis
 from .errors import ParseError, SpecError
+from .jsondata import json_safe
 from .measured import MeasuredData, read_measured
 
 TEMPLATE = "report/compare.html.j2"
@@ -342,20 +343,6 @@ def _draw_figures(runs: Sequence[RunData], measured: Sequence[MeasuredData], lab
 # --------------------------------------------------------------------------- output
 
 
-def _json_safe(value: Any) -> Any:
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if isinstance(value, dict):
-        return {k: _json_safe(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_json_safe(v) for v in value]
-    if isinstance(value, Path):
-        return str(value)
-    if isinstance(value, np.generic):
-        return _json_safe(value.item())
-    return value
-
-
 def _fmt(value: Any, scale: float = 1.0, digits: int = 4, sign: bool = False) -> str:
     if value is None or isinstance(value, bool) or not isinstance(value, (int, float)):
         return "—" if value is None else str(value)
@@ -474,7 +461,7 @@ def build_report(run_dirs: Sequence[str | Path], measured_files: Iterable[str | 
     }
     pd.DataFrame(metrics, columns=METRIC_COLUMNS).to_csv(out / "metrics.csv", index=False)
     pd.DataFrame(misfits, columns=MISFIT_COLUMNS).to_csv(out / "misfit.csv", index=False)
-    (out / "report.json").write_text(json.dumps(_json_safe(report), indent=2, ensure_ascii=False) + "\n")
+    (out / "report.json").write_text(json.dumps(json_safe(report), indent=2, ensure_ascii=False) + "\n")
     html = render_template(TEMPLATE, **_html_context(report, runs))
     (out / "report.html").write_text(html, encoding="utf-8")
     return report

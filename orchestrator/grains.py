@@ -48,6 +48,7 @@ from typing import Any, Literal, Optional, Union
 import numpy as np
 import pandas as pd
 
+from .jsondata import json_safe
 from .parsing.dumps import read_dump, snapshot_steps
 from .parsing.liggghts import parse_run, read_contacts, read_particles
 
@@ -303,20 +304,6 @@ def measuring_cube(particles: pd.DataFrame, edge_factor: float = EDGE_FACTOR) ->
 # --------------------------------------------------------------------------- one run
 
 
-def _json_safe(value: Any) -> Any:
-    if isinstance(value, dict):
-        return {str(k): _json_safe(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple, np.ndarray)):
-        return [_json_safe(v) for v in value]
-    if isinstance(value, (np.integer,)):
-        return int(value)
-    if isinstance(value, (float, np.floating)):
-        return float(value) if math.isfinite(value) else None
-    if isinstance(value, np.bool_):
-        return bool(value)
-    return value
-
-
 def analyse_snapshots(particles: pd.DataFrame, contacts: pd.DataFrame, table: pd.DataFrame, *,
                       contact_steps: Optional[ArrayLike] = None, n_points: int = N_POINTS, rng: Rng = 0,
                       edge: Optional[float] = None, component: Component = "normal",
@@ -378,7 +365,7 @@ def analyse_snapshots(particles: pd.DataFrame, contacts: pd.DataFrame, table: pd
     with_fabric = frame[frame["fabric_ratio"].notna()] if "fabric_ratio" in frame else frame.iloc[:0]
     with_contacts = frame[frame["n_contacts"].notna()] if "n_contacts" in frame else frame.iloc[:0]
     last = with_contacts.iloc[-1] if len(with_contacts) else None
-    return _json_safe({
+    return json_safe({
         "snapshots": records,
         "start_of_shear_step": start,
         "fit_sigma_d": linear_fit(with_fabric.get("sigma_d", []), with_fabric.get("fabric_ratio", [])),

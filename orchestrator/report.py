@@ -30,6 +30,7 @@ import pandas as pd
 import yaml
 
 from .errors import CttError
+from .jsondata import json_safe
 from .templating import render_template
 
 TEMPLATE = "report/report.html.j2"
@@ -74,20 +75,6 @@ def collect_members(path: Path) -> tuple[str, list[ReportMember], list[dict[str,
         raise CttError(f"{path}: no finished member to report on")
     members.sort(key=lambda m: m.sigma3)
     return title, members, failed
-
-
-def _json_safe(value: Any) -> Any:
-    if isinstance(value, dict):
-        return {str(k): _json_safe(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_json_safe(v) for v in value]
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if hasattr(value, "item") and not isinstance(value, (str, bytes)):
-        return _json_safe(value.item())
-    if isinstance(value, Path):
-        return str(value)
-    return value
 
 
 def _grain_figures(members: list[ReportMember], grains: dict[str, dict[str, Any]], out: Path) -> dict[str, list[Path]]:
@@ -166,7 +153,7 @@ def build_report(path: Path, out_dir: Path, mc_points: int = MC_POINTS) -> dict[
         "mc_points": mc_points,
     }
     report["analysis_seconds"] = time.perf_counter() - start
-    report = _json_safe(report)
+    report = json_safe(report)
     (out / "report.json").write_text(json.dumps(report, indent=2) + "\n")
     specs = {m.label: yaml.safe_dump(m.spec, sort_keys=False) for m in members}
     html = render_template(TEMPLATE, report=report, specs=specs, fmt=_fmt)
