@@ -114,9 +114,10 @@ def apothem():
 
 def radius():
     """Equal-area radius of the polygonal wall (its volume is pi R^2 h exactly); with the membrane
-    installed, the mean inner radius of its spheres (ctt recomputes the volume from membrane.dump)."""
+    installed, the mean inner radius of its spheres at the last control instant (ctt recomputes
+    the volume from membrane.dump)."""
     if MEMBRANE.ids:
-        return MEMBRANE.mean_inner_radius()
+        return MEMBRANE.inner_radius
     return FACTOR * apothem()
 
 
@@ -228,6 +229,7 @@ class MembraneBoundary(object):
         self.ids = []
         self.triangles = None
         self.pressure_force_free = 0.0
+        self.inner_radius = 0.0  # refreshed by update(), once per control interval
         self.top_row, self.bottom_row = [], []
 
     def install(self):
@@ -236,6 +238,7 @@ class MembraneBoundary(object):
         M = P["membrane"]
         d = M["diameter"]
         centre_radius = radius() + 0.5 * d
+        self.inner_radius = centre_radius - 0.5 * d
         zb, zt = z_bottom(), z_top()
         for body in PANEL_IDS:
             O.bodies.erase(body)
@@ -273,12 +276,15 @@ class MembraneBoundary(object):
         return np.array([tuple(O.bodies[i].state.pos) for i in self.ids])
 
     def update(self):
+        """Pressure forces from the current inner surface; also refreshes inner_radius (the
+        sampler reads it every few steps, so the positions are not gathered there)."""
         import numpy as np
 
         # the cell pressure acts on the membrane's inner surface (where it meets the grains):
         # the triangles of the centres moved inward by d/2, so the grains feel sigma3 itself
         pos = self.positions()
         rho = np.hypot(pos[:, 0], pos[:, 1])[:, None]
+        self.inner_radius = float(rho.mean()) - 0.5 * P["membrane"]["diameter"]
         pos[:, :2] -= 0.5 * P["membrane"]["diameter"] * pos[:, :2] / rho
         t = self.triangles
         doubled_area_normals = np.cross(pos[t[:, 1]] - pos[t[:, 0]], pos[t[:, 2]] - pos[t[:, 0]])
@@ -334,12 +340,6 @@ class MembraneBoundary(object):
             if inter is not None and inter.isReal and not inter.phys.cohesionBroken:
                 count += 1
         return count
-
-    def mean_inner_radius(self):
-        pos = self.positions()
-        import numpy as np
-
-        return float(np.mean(np.hypot(pos[:, 0], pos[:, 1]))) - 0.5 * P["membrane"]["diameter"]
 
 
 # ---------------------------------------------------------------- outputs
