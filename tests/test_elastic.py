@@ -13,11 +13,10 @@ from orchestrator import analysis
 from orchestrator.elastic import (dilatancy_angle_deg, dilatancy_rate, elastic_parameters, find_loop,
                                   unload_reload, virgin_rows)
 
+from .tables import canonical_from
+
 H = 2e-4  # axial-strain step of the synthetic tables
 SIGMA3 = 100e3
-COLUMNS = ["step", "time", "eps_a", "eps_r", "eps_v", "sigma_a", "sigma_r", "q", "p", "stress_ratio",
-           "porosity", "void_ratio", "coordination", "inertia_number", "unbalanced", "wall_radius",
-           "height", "stage"]
 
 
 def build(segments, sigma3=SIGMA3):
@@ -40,15 +39,7 @@ def build(segments, sigma3=SIGMA3):
                           "sigma_r": sigma3, "q": np.array(qs), "stage": "shear"})
     iso = pd.DataFrame({"eps_a": [0.0, 0.0], "eps_r": [0.0, 0.0], "eps_v": [0.0, 0.0],
                         "sigma_r": [0.5 * sigma3, sigma3], "q": [0.0, 0.0], "stage": "isotropic"})
-    t = pd.concat([iso, shear], ignore_index=True)
-    t["sigma_a"] = t["sigma_r"] + t["q"]
-    t["p"] = (t["sigma_a"] + 2 * t["sigma_r"]) / 3
-    t["stress_ratio"] = t["sigma_a"] / t["sigma_r"]
-    n = len(t)
-    t["step"], t["time"] = np.arange(n) * 10, np.arange(n) * 1e-3
-    t["porosity"], t["void_ratio"], t["coordination"] = 0.4, 0.4 / 0.6, 5.0
-    t["inertia_number"], t["unbalanced"], t["wall_radius"], t["height"] = 1e-4, 1e-3, 0.018, 0.08
-    return t[COLUMNS]
+    return canonical_from(iso, shear, step_every=10)
 
 
 E0, NU0 = 50e6, 0.2          # initial linear part: εa 0 → 0.4 %, q 0 → 200 kPa

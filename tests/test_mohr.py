@@ -10,10 +10,9 @@ import pytest
 
 from orchestrator.mohr import fit_mohr_coulomb, fit_series, member_friction_angles_deg, peak_state, residual_state
 
+from .tables import canonical_from
+
 KPA = 1e3
-COLUMNS = ["step", "time", "eps_a", "eps_r", "eps_v", "sigma_a", "sigma_r", "q", "p", "stress_ratio",
-           "porosity", "void_ratio", "coordination", "inertia_number", "unbalanced", "wall_radius",
-           "height", "stage"]
 
 
 def mc_sigma1(sigma3, c, phi_deg):
@@ -34,14 +33,7 @@ def table_from(eps_a, q, sigma3, eps_r=None, n_iso=3):
                         "sigma_a": np.linspace(0.5, 1.0, n_iso) * sigma3,
                         "sigma_r": np.linspace(0.5, 1.0, n_iso) * sigma3, "q": np.zeros(n_iso),
                         "stage": "isotropic"})
-    t = pd.concat([iso, shear], ignore_index=True)
-    t["p"] = (t["sigma_a"] + 2 * t["sigma_r"]) / 3
-    t["stress_ratio"] = t["sigma_a"] / t["sigma_r"]
-    n = len(t)
-    t["step"], t["time"] = np.arange(n) * 100, np.arange(n) * 1e-3
-    t["porosity"], t["void_ratio"], t["coordination"] = 0.4, 0.4 / 0.6, 5.0
-    t["inertia_number"], t["unbalanced"], t["wall_radius"], t["height"] = 1e-4, 1e-3, 0.018, 0.08
-    return t[COLUMNS]
+    return canonical_from(iso, shear, step_every=100)
 
 
 def member(sigma3, q_peak, q_res, eps_peak=0.03, eps_end=0.2, n=201):
