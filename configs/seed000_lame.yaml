@@ -30,7 +30,7 @@ boundary:
   thickness: 2.0e-3
   relaxation: 0.5
   max_speed: 0.05
-  control_interval: 100
+  control_time: 7.26e-05  # s: 100 steps of 7.26e-07 s (20 critical steps)
 stages:
   isotropic:
     sigma3: 1.2e5

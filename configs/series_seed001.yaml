@@ -35,7 +35,7 @@ boundary:
   thickness: 5.0e-3
   relaxation: 0.5
   max_speed: 0.05
-  control_interval: 100
+  control_time: 1.86e-05  # s: 100 steps of 1.86e-07 s (20 critical steps)
 stages:
   isotropic:
     sigma3: 3.0e5

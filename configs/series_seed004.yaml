@@ -34,7 +34,7 @@ boundary:
   thickness: 5.0e-3
   relaxation: 0.5
   max_speed: 0.05
-  control_interval: 100
+  control_time: 0.0013  # s: 100 steps of 1.3e-05 s (20 critical steps)
 stages:
   isotropic:
     sigma3: 5.0e4

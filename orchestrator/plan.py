@@ -33,6 +33,10 @@ GROWTH_RATE_FACTOR = 20.0
 LAME_INTEGRAL_INTERVALS = 10
 #: The Lamé loop gain estimate (M = k/d overestimates the packing stiffness) above which we warn.
 LOOP_GAIN_WARNING = 5.0
+#: Default servo control period, in critical time steps (spec: boundary.control_time).
+CONTROL_CRITICAL_STEPS = 10.0
+#: Fewest time steps in one control interval (the YADE sampler reads forces every 5 steps).
+MIN_CONTROL_STEPS = 5
 #: The simulation box leaves room for this radial expansion of the lateral wall.
 WALL_MAX_EXPANSION = 0.5
 
@@ -86,6 +90,7 @@ class Plan:
     lame_outer_radius: float
     lame_compliance: float
     control_interval: int
+    control_time: float
     max_wall_speed: float
     max_wall_step: float
     lame_step: float
@@ -228,7 +233,11 @@ def make_plan(spec: Spec, classes: list[tuple[float, int]] | None = None) -> Pla
     modulus = k_ref / d_mean
     bulk_density = p.density * 0.6
     crossing = s.diameter / math.sqrt(modulus / bulk_density)
-    control = b.control_interval
+    control_time = b.control_time if b.control_time is not None else CONTROL_CRITICAL_STEPS * critical
+    control = max(MIN_CONTROL_STEPS, round(control_time / dt))
+    if control * dt > 1.5 * control_time:
+        notes.append(f"boundary.control_time {control_time:.3g} s is shorter than {MIN_CONTROL_STEPS} time steps: "
+                     f"the servo updates every {control * dt:.3g} s")
     skin = spec.numerics.skin_fraction * d_min
     max_speed = min(b.max_speed, 0.5 * skin / dt)
     outer = radius0 + b.thickness
@@ -287,6 +296,7 @@ def make_plan(spec: Spec, classes: list[tuple[float, int]] | None = None) -> Pla
         rolling=_pair(types, 0.0, lambda i, j, a, b_: float(rolling)),
         radius0=radius0, height0=s.height, column_height=column, box=box, platen_half=half * 0.98,
         lame_outer_radius=outer, lame_compliance=compliance, control_interval=control,
+        control_time=control * dt,
         max_wall_speed=max_speed, max_wall_step=max_speed * control * dt,
         lame_step=b.relaxation * compliance, lame_integral=1.0 / LAME_INTEGRAL_INTERVALS, platen_gain=platen_gain,
         initial_scale=scale, growth_steps=growth_steps, settle_steps=settle_steps, gravity=gravity,

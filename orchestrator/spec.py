@@ -175,7 +175,10 @@ class LameWall(Strict):
     thickness: Positive
     relaxation: Annotated[float, Field(gt=0, le=1)] = 0.5
     max_speed: Positive = 0.05
-    control_interval: Annotated[int, Field(ge=10, le=100_000)] = 50
+    #: Physical time between two servo updates of the wall and platens (s). None: ten critical
+    #: time steps of the contact law (50 steps at the default timestep_fraction 0.2). It is a time,
+    #: not a step count, so that a change of numerics.timestep does not change the controllers.
+    control_time: Optional[Positive] = None
 
 
 class Membrane(Strict):
