@@ -61,3 +61,17 @@ def test_random_placement_has_no_overlap_and_fits():
     d = np.linalg.norm(xyz[:, None, :] - xyz[None, :, :], axis=2) + np.eye(300)
     assert d.min() >= 2 * 0.7e-3
     assert (np.hypot(xyz[:, 0], xyz[:, 1]) + 0.7e-3 <= 0.006 + 1e-12).all()
+
+
+def test_control_period_is_a_physical_time_independent_of_the_time_step():
+    from orchestrator.specio import rebuild
+
+    spec = load_spec(SMOKE)
+    base = make_plan(spec)
+    assert base.control_interval == 50  # ten critical steps at timestep_fraction 0.2
+    finer = make_plan(rebuild(spec, {"numerics": {"timestep": base.timestep / 4}}))
+    assert finer.control_interval == 4 * base.control_interval
+    assert finer.control_time == pytest.approx(base.control_time, rel=1e-12)
+    # the servo's physical gains do not depend on the resolution
+    assert finer.platen_gain == pytest.approx(base.platen_gain, rel=1e-9)
+    assert finer.lame_step == pytest.approx(base.lame_step)
