@@ -14,7 +14,15 @@ column     needed    units allowed           meaning
 ``q``      required  ``Pa``, ``kPa``, ``MPa``  deviator stress σ1 − σ3
 ``eps_v``  optional  ``-`` or ``%``          volumetric strain, contraction > 0
 ``sigma3`` optional  ``Pa``, ``kPa``, ``MPa``  cell (radial) pressure σ3
+``q_err``  optional  ``Pa``, ``kPa``, ``MPa``  one-sigma uncertainty of q (≥ 0)
+``eps_v_err`` optional ``-`` or ``%``        one-sigma uncertainty of εv (≥ 0)
 =========  ========  ======================  ==============================
+
+The confining pressure may instead be stated once in a comment line, with its unit:
+``# sigma3 = 100 kPa`` (also ``σ3: 0.1 MPa``; ``Pa``, ``kPa`` or ``MPa`` required). With both a
+column and a comment, they must agree within 5 %. :attr:`MeasuredData.confining_pressure`
+gives the value (column mean, else the comment) and :func:`require_sigma3` a one-line error
+when there is none (``ctt diagnose`` needs it).
 
 Names are case-insensitive; each column may appear once; any other column is an error (so a
 misspelt ``eps_v`` is not silently dropped). Example::
@@ -49,9 +57,16 @@ from .errors import SpecError
 
 STRESS_UNITS = {"Pa": 1.0, "kPa": 1.0e3, "MPa": 1.0e6}
 STRAIN_UNITS = {"-": 1.0, "%": 1.0e-2}
-COLUMNS = {"eps_a": STRAIN_UNITS, "q": STRESS_UNITS, "eps_v": STRAIN_UNITS, "sigma3": STRESS_UNITS}
+COLUMNS = {"eps_a": STRAIN_UNITS, "q": STRESS_UNITS, "eps_v": STRAIN_UNITS, "sigma3": STRESS_UNITS,
+           "q_err": STRESS_UNITS, "eps_v_err": STRAIN_UNITS}
 REQUIRED = ("eps_a", "q")
+OPTIONAL = ("eps_v", "sigma3", "q_err", "eps_v_err")
+UNCERTAINTIES = {"q_err": "q", "eps_v_err": "eps_v"}
 MIN_ROWS = 2
+SIGMA3_AGREEMENT = 0.05  # a sigma3 comment and a sigma3 column must agree within this fraction
+
+_SIGMA3_COMMENT = re.compile(r"(?:sigma_?3|σ3|σ_3)\s*[=:]\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*"
+                             r"(\[?\s*([A-Za-z]+)\s*\]?)?", re.IGNORECASE)
 
 _HEADER = re.compile(r"^\s*([^\[\]]*?)\s*\[\s*([^\[\]]*?)\s*\]\s*$")
 
@@ -73,6 +88,16 @@ class MeasuredData:
     eps_v: Optional[np.ndarray] = None
     sigma3: Optional[np.ndarray] = None
     units: dict[str, str] = field(default_factory=dict)  # the units as written in the file
+    q_err: Optional[np.ndarray] = None  # one-sigma uncertainty of q (Pa), from a q_err column
+    eps_v_err: Optional[np.ndarray] = None  # one-sigma uncertainty of εv, from an eps_v_err column
+    sigma3_comment: Optional[float] = None  # σ3 (Pa) stated in a '# sigma3 = 100 kPa' comment
+
+    @property
+    def confining_pressure(self) -> Optional[float]:
+        """σ3 in Pa: the mean of the sigma3 column, else the comment's value, else None."""
+        if self.sigma3 is not None:
+            return float(np.mean(self.sigma3))
+        return self.sigma3_comment
 
     @property
     def label(self) -> str:
@@ -119,8 +144,39 @@ def _parse_header(path: Path, lineno: int, cells: list[str]) -> list[tuple[str, 
     missing = [name for name in REQUIRED if name not in (c for c, _ in columns)]
     if missing:
         raise MeasuredDataError(f"{path}: column {missing[0]}: required column is missing; "
-                                f"required: eps_a [-|%] and q [Pa|kPa|MPa]; optional: eps_v, sigma3")
+                                f"required: eps_a [-|%] and q [Pa|kPa|MPa]; optional: eps_v, sigma3, q_err, eps_v_err")
     return columns
+
+
+def _comment_sigma3(path: Path, text: str) -> Optional[float]:
+    """σ3 (Pa) from the first comment line that states it, with its unit (required)."""
+    for lineno, line in enumerate(text.splitlines(), start=1):
+        if not line.lstrip().startswith("#"):
+            continue
+        match = _SIGMA3_COMMENT.search(line)
+        if not match:
+            continue
+        unit = match.group(3)
+        if unit not in STRESS_UNITS:
+            shown = f"[{unit}]" if unit else "no unit"
+            raise MeasuredDataError(f"{path}: line {lineno}: sigma3 comment {match.group(0).strip()!r} has {shown}; "
+                                    f"allowed: a value with its unit, e.g. '# sigma3 = 100 kPa' "
+                                    f"({', '.join(STRESS_UNITS)})")
+        value = float(match.group(1)) * STRESS_UNITS[unit]
+        if value <= 0:
+            raise MeasuredDataError(f"{path}: line {lineno}: sigma3 = {match.group(1)} {unit}; "
+                                    f"allowed: a positive confining pressure")
+        return value
+    return None
+
+
+def require_sigma3(data: MeasuredData) -> float:
+    """The confining pressure of a measured test (Pa); a one-line error when the file has none."""
+    value = data.confining_pressure
+    if value is None or not value > 0:
+        raise MeasuredDataError(f"{data.path}: sigma3: no confining pressure; allowed: a 'sigma3 [kPa]' column "
+                                f"or a comment line such as '# sigma3 = 100 kPa'")
+    return value
 
 
 def read_measured(path: str | Path) -> MeasuredData:
@@ -163,5 +219,24 @@ def read_measured(path: str | Path) -> MeasuredData:
         raise MeasuredDataError(f"{path}: line {lineno}, column eps_a: {shown} does not increase; "
                                 f"allowed: strictly increasing axial strain (compression positive)")
     units = {name: unit for name, unit in columns}
-    optional = {name: (np.asarray(data[name]) if name in data else None) for name in ("eps_v", "sigma3")}
-    return MeasuredData(path=path, eps_a=eps_a, q=np.asarray(data["q"]), units=units, **optional)
+    optional = {name: (np.asarray(data[name]) if name in data else None) for name in OPTIONAL}
+    for name, of in UNCERTAINTIES.items():
+        values = optional[name]
+        if values is None:
+            continue
+        if of not in data:
+            raise MeasuredDataError(f"{path}: column {name}: uncertainty without its column {of}; "
+                                    f"allowed: {name} only together with {of}")
+        if np.any(values < 0):
+            i = int(np.argmax(values < 0))
+            raise MeasuredDataError(f"{path}: line {rows[1 + i][0]}, column {name}: negative uncertainty; "
+                                    f"allowed: a one-sigma uncertainty >= 0 in [{units[name]}]")
+    comment = _comment_sigma3(path, text)
+    if comment is not None and optional["sigma3"] is not None:
+        column = float(np.mean(optional["sigma3"]))
+        if abs(column - comment) > SIGMA3_AGREEMENT * comment:
+            raise MeasuredDataError(f"{path}: column sigma3: mean {column / 1e3:.4g} kPa disagrees with the comment's "
+                                    f"sigma3 = {comment / 1e3:.4g} kPa; allowed: values within "
+                                    f"{100 * SIGMA3_AGREEMENT:g} % of each other")
+    return MeasuredData(path=path, eps_a=eps_a, q=np.asarray(data["q"]), units=units, sigma3_comment=comment,
+                        **optional)

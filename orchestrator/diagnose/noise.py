@@ -1,0 +1,206 @@
+"""Noise of the observation vector: stated measurement uncertainty plus DEM packing scatter.
+
+The residual model − measured of one row has the variance
+
+    σ² = σ_meas² + σ_seed² (1 + 1/K) + σ_floor²
+
+- σ_meas: the file's stated one-sigma uncertainty (``q_err``, ``eps_v_err`` columns) at the
+  curve points, propagated to the features by Monte Carlo (independent points);
+- σ_seed: the scatter of one realisation, pooled over all groups of runs that differ only in
+  their packing ``seed`` (the model's prediction is the mean of K seeds; the measured sample
+  is one realisation of its own, hence 1 + 1/K). Stress-like features are pooled across the
+  confining pressures relative to σ3; curve variances are smoothed along the strain;
+- σ_floor: a small floor (0.5 % of the scale of the row) so that no row has zero noise.
+
+Curve points are correlated (neighbouring points of one curve move together). The lag-1
+correlation ρ of the seed deviations gives the effective number of independent points of an
+AR(1) series, n_eff = n (1 − ρ)/(1 + ρ); the curve rows of a block are down-weighted by
+sqrt(n_eff/n), so that together they count as n_eff points in χ² and in the BIC.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Optional, Sequence
+
+import numpy as np
+
+from ..measured import MeasuredData
+from .features import FEATURES
+from .observation import Curve, Layout, measured_curve
+
+FLOOR_FRACTION = 0.005
+STRAIN_FLOOR = 2e-5
+ANGLE_FLOOR_DEG = 0.2
+SMOOTH_POINTS = 5
+MAX_RHO = 0.95
+
+
+@dataclass(frozen=True)
+class NoiseModel:
+    """One σ per row and the weights that turn residuals into χ² contributions."""
+
+    sigma: np.ndarray
+    sigma_meas: np.ndarray
+    sigma_seed: np.ndarray
+    n_seeds: int
+    weight: np.ndarray  # 1/σ times sqrt(n_eff/n) for curve rows
+    rho: dict[tuple[int, str], float]
+    n_eff: dict[tuple[int, str], float]
+    n_features: int
+
+    @property
+    def n_eff_total(self) -> float:
+        """Effective number of independent observations (features + effective curve points)."""
+        return float(self.n_features + sum(self.n_eff.values()))
+
+    def whiten(self, y_model: np.ndarray, y_meas: np.ndarray) -> np.ndarray:
+        """Weighted residuals (model − measured); NaN rows count as zero."""
+        r = (np.asarray(y_model, dtype=float) - y_meas) * self.weight
+        return np.where(np.isfinite(r), r, 0.0)
+
+
+def chi2(r: np.ndarray) -> float:
+    return float(np.dot(r, r))
+
+
+def measurement_sigma(layout: Layout, measured: Sequence[MeasuredData], draws: int = 300,
+                      seed: int = 0) -> np.ndarray:
+    """σ_meas per row: stated point uncertainties, propagated to the features by Monte Carlo."""
+    rng = np.random.default_rng(seed)
+    out = np.zeros(layout.n)
+    for b, data in enumerate(measured):
+        if data.q_err is None and data.eps_v_err is None:
+            continue
+        base = measured_curve(data)
+        samples = []
+        for _ in range(draws):
+            q = base.q + (rng.normal(0, 1, len(base.q)) * data.q_err if data.q_err is not None else 0)
+            v = base.eps_v
+            if v is not None and data.eps_v_err is not None:
+                v = v + rng.normal(0, 1, len(v)) * data.eps_v_err
+            samples.append(layout.block_vector(b, Curve(base.eps_a, q, v)))
+        out[layout.mask(block=b)] = np.nanstd(np.array(samples), axis=0)
+    return out
+
+
+def pooled_variance(groups: Sequence[np.ndarray]) -> tuple[np.ndarray, int]:
+    """Within-group variance of per-seed vectors (each group: K × n, same θ), and its dof."""
+    total, dof = None, 0
+    for g in groups:
+        g = np.asarray(g, dtype=float)
+        if g.shape[0] < 2:
+            continue
+        dev = g - np.nanmean(g, axis=0)
+        ss = np.nansum(dev**2, axis=0)
+        total = ss if total is None else total + ss
+        dof += g.shape[0] - 1
+    if total is None:
+        return np.zeros(groups[0].shape[1] if groups else 0), 0
+    return total / dof, dof
+
+
+def _smooth(values: np.ndarray, width: int) -> np.ndarray:
+    from .features import smooth
+
+    return smooth(values, width)
+
+
+def regularize(layout: Layout, var: np.ndarray) -> np.ndarray:
+    """Pool feature variances across σ3 (relative for stress-like ones); smooth curve variances."""
+    out = var.copy()
+    sigma3 = np.array([b.sigma3 for b in layout.blocks])
+    ref = float(np.mean(sigma3))
+    for name, info in FEATURES.items():
+        idx = [i for i, r in enumerate(layout.rows) if r.kind == "feature" and r.name == name]
+        if not idx:
+            continue
+        scale = np.array([(sigma3[layout.rows[i].block] / ref) if info.stress_like else 1.0 for i in idx])
+        pooled = float(np.nanmean(var[idx] / scale**2))
+        out[idx] = pooled * scale**2
+    for b in range(len(layout.blocks)):
+        for kind in ("q", "eps_v"):
+            m = layout.mask(block=b, kind=kind)
+            if m.any():
+                out[m] = _smooth(var[m], SMOOTH_POINTS)
+    return out
+
+
+def lag1_correlation(series: Sequence[np.ndarray]) -> float:
+    """Pooled lag-1 autocorrelation of deviation series (0 when undetermined)."""
+    num = den = 0.0
+    for s in series:
+        s = np.asarray(s, dtype=float)
+        s = s[np.isfinite(s)]
+        if len(s) < 3:
+            continue
+        num += float(np.dot(s[:-1], s[1:]))
+        den += float(np.dot(s, s))
+    return float(np.clip(num / den, 0.0, MAX_RHO)) if den > 0 else 0.0
+
+
+def effective_size(n: int, rho: float) -> float:
+    """Independent-equivalent size of n AR(1)-correlated points (between 1 and n)."""
+    if n <= 0:
+        return 0.0
+    return float(np.clip(n * (1 - rho) / (1 + rho), 1.0, n))
+
+
+def floors(layout: Layout, y_meas: np.ndarray) -> np.ndarray:
+    """The floor σ of every row (a small fraction of the row's scale)."""
+    out = np.zeros(layout.n)
+    for i, row in enumerate(layout.rows):
+        if row.kind == "q":
+            out[i] = FLOOR_FRACTION * float(np.nanmax(np.abs(y_meas[layout.mask(block=row.block, kind="q")])))
+        elif row.kind == "eps_v":
+            out[i] = STRAIN_FLOOR
+        else:
+            info = FEATURES[row.name]
+            if info.unit == "deg":
+                out[i] = ANGLE_FLOOR_DEG
+            elif info.unit == "-":
+                out[i] = max(STRAIN_FLOOR, FLOOR_FRACTION * abs(y_meas[i]))
+            else:
+                out[i] = FLOOR_FRACTION * abs(y_meas[i])
+    return out
+
+
+def build_noise(layout: Layout, y_meas: np.ndarray, sigma_meas: np.ndarray, groups: Sequence[np.ndarray],
+                n_seeds: int, rho_override: Optional[float] = None) -> NoiseModel:
+    """The noise model from the stated uncertainty and the seed groups (K × n per θ)."""
+    var_seed, dof = pooled_variance(groups)
+    var_seed = regularize(layout, var_seed) if dof else np.zeros(layout.n)
+    sigma = np.sqrt(sigma_meas**2 + var_seed * (1 + 1 / max(1, n_seeds)) + floors(layout, y_meas) ** 2)
+    weight = 1.0 / sigma
+    rho: dict[tuple[int, str], float] = {}
+    n_eff: dict[tuple[int, str], float] = {}
+    for b in range(len(layout.blocks)):
+        for kind in ("q", "eps_v"):
+            m = layout.mask(block=b, kind=kind)
+            if not m.any():
+                continue
+            series = []
+            for g in groups:
+                g = np.asarray(g, dtype=float)
+                if g.shape[0] >= 2:
+                    dev = (g - np.nanmean(g, axis=0))[:, m] / sigma[m]
+                    series += list(dev[: g.shape[0] - 1])  # K-1 independent deviations per group
+            rho[(b, kind)] = rho_override if rho_override is not None else lag1_correlation(series)
+            n_eff[(b, kind)] = effective_size(int(m.sum()), rho[(b, kind)])
+            weight[m] *= np.sqrt(n_eff[(b, kind)] / m.sum())
+    n_features = int(layout.mask(kind="feature").sum())
+    return NoiseModel(sigma, sigma_meas, np.sqrt(var_seed), n_seeds, weight, rho, n_eff, n_features)
+
+
+def correlated_noise(eps_a: np.ndarray, sigma: float | np.ndarray, length: float,
+                     rng: np.random.Generator) -> np.ndarray:
+    """Gaussian noise with correlation exp(-|Δεa|/length) between points (Ornstein-Uhlenbeck)."""
+    eps_a = np.asarray(eps_a, dtype=float)
+    unit = np.empty(len(eps_a))
+    if not len(eps_a):
+        return unit
+    unit[0] = rng.normal()
+    for i in range(1, len(eps_a)):
+        phi = float(np.exp(-(eps_a[i] - eps_a[i - 1]) / length)) if length > 0 else 0.0
+        unit[i] = phi * unit[i - 1] + np.sqrt(1 - phi**2) * rng.normal()
+    return unit * sigma

@@ -1,0 +1,121 @@
+"""The observation vector: curve features and curve points of every measured test, in one layout.
+
+For each measured test (one confining pressure, a :class:`Block`) the vector holds its curve
+features (:mod:`.features`) and its q and εv at the measured strains inside the common strain
+range (the curve rows; εa = 0 is left out). A simulated test is sampled at the same strains
+(linear interpolation), so measured and simulated vectors line up row by row.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Optional, Sequence
+
+import numpy as np
+
+from ..measured import MeasuredData, require_sigma3
+from .features import FEATURES, curve_features
+
+MIN_CURVE_POINTS = 3
+
+
+@dataclass(frozen=True)
+class Curve:
+    """One shear curve: εa (increasing), q and optionally εv; SI, compression positive."""
+
+    eps_a: np.ndarray
+    q: np.ndarray
+    eps_v: Optional[np.ndarray] = None
+
+    def on(self, grid: np.ndarray) -> "Curve":
+        """The curve sampled at ``grid`` (edge values held outside its strain range)."""
+        q = np.interp(grid, self.eps_a, self.q)
+        eps_v = None if self.eps_v is None else np.interp(grid, self.eps_a, self.eps_v)
+        return Curve(np.asarray(grid, dtype=float), q, eps_v)
+
+
+@dataclass(frozen=True)
+class Block:
+    """One measured test: its label, σ3, comparison strains and feature names."""
+
+    label: str
+    sigma3: float
+    grid: np.ndarray
+    features: tuple[str, ...]
+    has_eps_v: bool
+
+    @property
+    def curve_mask(self) -> np.ndarray:
+        return self.grid > 1e-12
+
+
+@dataclass(frozen=True)
+class Row:
+    """One row of the observation vector."""
+
+    block: int
+    kind: str  # "feature", "q" or "eps_v"
+    name: str  # feature name, or the strain of a curve point
+    eps_a: float = float("nan")
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Which rows the observation vector has, block by block."""
+
+    blocks: tuple[Block, ...]
+    rows: tuple[Row, ...]
+
+    @property
+    def n(self) -> int:
+        return len(self.rows)
+
+    def mask(self, *, block: Optional[int] = None, kind: Optional[str] = None) -> np.ndarray:
+        """Rows of one block and/or kind."""
+        return np.array([(block is None or r.block == block) and (kind is None or r.kind == kind)
+                         for r in self.rows], dtype=bool)
+
+    def block_vector(self, index: int, curve: Curve) -> np.ndarray:
+        """The rows of block ``index`` for a curve (sampled at the block's strains first)."""
+        block = self.blocks[index]
+        sampled = curve.on(block.grid)
+        feats = curve_features(sampled.eps_a, sampled.q, sampled.eps_v if block.has_eps_v else None)
+        parts = [np.array([feats[name] for name in block.features])]
+        keep = block.curve_mask
+        parts.append(sampled.q[keep])
+        if block.has_eps_v:
+            parts.append(sampled.eps_v[keep])  # type: ignore[index]
+        return np.concatenate(parts)
+
+    def vector(self, curves: Sequence[Curve]) -> np.ndarray:
+        """The whole observation vector, one curve per block."""
+        return np.concatenate([self.block_vector(i, c) for i, c in enumerate(curves)])
+
+
+def measured_curve(data: MeasuredData) -> Curve:
+    return Curve(data.eps_a, data.q, data.eps_v)
+
+
+def build_layout(measured: Sequence[MeasuredData], model_end: Optional[float] = None) -> Layout:
+    """The layout for these measured tests; ``model_end`` caps the common strain range."""
+    blocks, rows = [], []
+    for b, data in enumerate(measured):
+        end = data.eps_a[-1] if model_end is None else min(data.eps_a[-1], model_end * (1 + 1e-6))
+        grid = data.eps_a[data.eps_a <= end]
+        if int(np.sum(grid > 1e-12)) < MIN_CURVE_POINTS:
+            from ..measured import MeasuredDataError
+
+            raise MeasuredDataError(f"{data.path}: eps_a: fewer than {MIN_CURVE_POINTS} points inside the simulated "
+                                    f"strain range (up to {100 * (model_end or 0):.3g} %); allowed: a test that "
+                                    f"overlaps the model's shear stage")
+        has_v = data.eps_v is not None
+        feats = curve_features(grid, data.q[: len(grid)], data.eps_v[: len(grid)] if has_v else None)  # type: ignore[index]
+        names = tuple(n for n in FEATURES if np.isfinite(feats[n]) and (has_v or not FEATURES[n].needs_eps_v))
+        block = Block(data.label, require_sigma3(data), grid, names, has_v)
+        blocks.append(block)
+        rows += [Row(b, "feature", n) for n in names]
+        points = grid[block.curve_mask]
+        rows += [Row(b, "q", f"q@{100 * e:.3g}%", float(e)) for e in points]
+        if has_v:
+            rows += [Row(b, "eps_v", f"eps_v@{100 * e:.3g}%", float(e)) for e in points]
+    return Layout(tuple(blocks), tuple(rows))
