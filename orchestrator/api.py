@@ -20,6 +20,8 @@ from .parsing.liggghts import parse_run
 from .rundir import RunDir, run_dir_for
 from .runner import (SolverCommand, execute, liggghts_command, solver_version, tail_last_line, version_from_output,
                      yade_command)
+from .jsondata import json_safe
+from .membrane_setup import membrane_setup
 from .spec import Spec
 from .specio import merge, load_spec, parse_spec, spec_hash, spec_to_dict
 
@@ -45,7 +47,7 @@ def render_spec(spec: Spec, source: str = "<spec>") -> Rendered:
     digest = spec_hash(spec)
     renderer = liggghts.render if spec.engine == "liggghts" else yade.render
     try:
-        files = renderer(spec_to_dict(spec), plan, packing, digest)
+        files = renderer(spec_to_dict(spec), plan, packing, digest, membrane_setup(spec, plan))
     except yade.MappingError as exc:
         raise SpecError([f"{source}: {exc.key} = {exc.value!r}: allowed: {exc.allowed}"]) from None
     return Rendered(spec, digest, files, plan)
@@ -74,11 +76,14 @@ def finish(run: RunDir) -> tuple[pd.DataFrame, dict]:
     summary = analysis.summarize(table)
     (run.path / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     plots.save_test_plot(table, run.path / "plot.png", run.path.name)
-    from .parsing.membrane import has_membrane, membrane_profiles, membrane_table
+    from .parsing.membrane import has_membrane, membrane_profiles, membrane_summary, membrane_table
 
     if has_membrane(run.path):
-        membrane_table(run.path, table).to_csv(run.path / "membrane.csv", index=False)
+        own = membrane_table(run.path, table)
+        own.to_csv(run.path / "membrane.csv", index=False)
         membrane_profiles(run.path, table).to_csv(run.path / "membrane_profile.csv", index=False)
+        summary.update(membrane_summary(own, summary))
+        (run.path / "summary.json").write_text(json.dumps(json_safe(summary), indent=2) + "\n")
     return table, summary
 
 

@@ -299,9 +299,6 @@ class Spec(Strict):
             fail("stages.shear.snapshot_interval", self.stages.shear.snapshot_interval,
                  "a strain interval no smaller than stages.shear.output_interval")
         if self.boundary.type == "membrane":
-            if self.engine != "yade":
-                fail("boundary.type", "membrane", "lame_wall with engine liggghts: the membrane runs in YADE only "
-                     "so far (Debian's LIGGGHTS has harmonic bonds but no bond breaking)")
             if self.contact.law != "linear":
                 fail("contact.law", self.contact.law, "'linear' with the membrane boundary")
         if self.engine == "yade":

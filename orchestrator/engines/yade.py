@@ -39,6 +39,7 @@ from typing import Any
 
 import numpy as np
 
+from ..membrane_setup import MEMBRANE_JSON, MembraneSetup
 from ..plan import Plan
 from ..templating import render_template
 from .common import PreparedPacking
@@ -177,7 +178,8 @@ def friction_pairs(flat: list[float], n: int) -> list[list[float]]:
     return [[i, j, math.atan(mu[i, j])] for i in range(n) for j in range(i, n)]
 
 
-def params(spec_dict: dict[str, Any], plan: Plan, packing: PreparedPacking, spec_hash: str) -> dict[str, Any]:
+def params(spec_dict: dict[str, Any], plan: Plan, packing: PreparedPacking, spec_hash: str,
+           membrane: MembraneSetup | None = None) -> dict[str, Any]:
     """Everything the YADE script needs, as plain JSON data."""
     iso = spec_dict["stages"]["isotropic"]
     law = spec_dict["contact"]["law"]
@@ -219,56 +221,39 @@ def params(spec_dict: dict[str, Any], plan: Plan, packing: PreparedPacking, spec
         "lame_step": plan.lame_step, "lame_integral": plan.lame_integral, "max_wall_step": plan.max_wall_step,
         "strain_rate": plan.strain_rate, "d_mean": plan.d_mean, "n_particles": plan.n_particles,
         "box": plan.box,
-        "membrane": membrane_params(spec_dict, plan),
+        "membrane": membrane_params(membrane, plan),
     }
 
 
-def membrane_params(spec_dict: dict[str, Any], plan: Plan) -> dict[str, Any] | None:
-    """The membrane of seed 000 §3 as data: a reference lattice on the nominal sample, which the
-    script maps onto the sample as it stands at the end of isotropic compression (same angles,
-    rows spread between the platens), and the numbers of its materials.
+def membrane_params(setup: MembraneSetup | None, plan: Plan) -> dict[str, Any] | None:
+    """The membrane (orchestrator.membrane_setup) with YADE's material numbers added.
 
-    Membrane spheres: CohFrictMat; bonds between lattice neighbours with the spec's kn, ks and a
-    strength (Pa) over the sphere cross-section π r_m², so the breaking force is strength·π r_m²
-    (moment transfer off: no bending, seed 000 Table 2). Grain-membrane contacts: frictionless,
-    with the spec's wall stiffness (young = k/R per material, so YADE's 2 E1R1 E2R2/(E1R1 + E2R2)
-    is exactly k). Mass scaling: the membrane density is raised so that a membrane sphere weighs
-    at least the lightest grain, which keeps the grains' time step.
+    Membrane spheres: CohFrictMat; bonds between lattice neighbours with the spec's kn, ks and the
+    breaking force as normal and shear adhesion (moment transfer off: no bending, seed 000 Table 2).
+    Grain-membrane contacts: frictionless FrictPhys with the spec's wall stiffness (young = k/R per
+    material, so YADE's 2 E1R1 E2R2/(E1R1 + E2R2) is exactly k).
     """
-    boundary = spec_dict["boundary"]
-    if boundary["type"] != "membrane":
+    if setup is None:
         return None
-    from ..membrane import membrane_lattice
-
-    lattice = membrane_lattice(plan.radius0, 0.0, plan.height0, boundary["ratio"])
-    d = lattice.diameter
-    density = spec_dict["particles"]["density"]
-    m_min = min(t.mass for t in plan.sizes)
-    m_plain = density * math.pi / 6 * d**3
-    scale = boundary["mass_scale"] if boundary["mass_scale"] is not None else max(1.0, m_min / m_plain)
-    k_w = plan.kn[-1] if plan.kn else plan.stiffness_ref
-    k_ws = plan.kt[-1] if plan.kt else plan.stiffness_ref
-    theta = np.arctan2(lattice.positions[:, 1], lattice.positions[:, 0])
-    zeta = (lattice.positions[:, 2] - d / 2) / (plan.height0 - d)
-    end = np.where(lattice.bottom_row, -1, np.where(lattice.top_row, 1, 0))
-    return {
-        "diameter": d, "n_around": lattice.n_around, "n_rows": lattice.n_rows,
-        "density": density * scale, "mass_scale": scale,
-        "young": k_w / (d / 2), "poisson": k_ws / k_w,
-        "grain_young": [k_w / (t.diameter / 2) for t in plan.sizes], "grain_poisson": k_ws / k_w,
-        "bond_kn": boundary["bond_kn"], "bond_ks": boundary["bond_ks"],
-        "bond_force": boundary["bond_strength"] * math.pi * (d / 2) ** 2,
-        "theta": theta.tolist(), "zeta": np.clip(zeta, 0.0, 1.0).tolist(), "end": end.tolist(),
-        "bonds": lattice.bonds.tolist(), "triangles": lattice.triangles.tolist(),
-        "equilibration_tolerance": boundary["equilibration_tolerance"],
-    }
+    data = setup.to_json()
+    d = setup.diameter
+    data.update({
+        "young": setup.contact_kn / (d / 2), "poisson": setup.contact_ks / setup.contact_kn,
+        "grain_young": [setup.contact_kn / (t.diameter / 2) for t in plan.sizes],
+        "grain_poisson": setup.contact_ks / setup.contact_kn,
+    })
+    return data
 
 
-def render(spec_dict: dict[str, Any], plan: Plan, packing: PreparedPacking, spec_hash: str) -> dict[str, str]:
+def render(spec_dict: dict[str, Any], plan: Plan, packing: PreparedPacking, spec_hash: str,
+           membrane: MembraneSetup | None = None) -> dict[str, str]:
     """All input files of a YADE run, as {file name: text}."""
     script = render_template("yade/triaxial.py.j2", name=spec_dict["name"], spec_hash=spec_hash, params=PARAMS)
-    return {
+    files = {
         SCRIPT: script,
-        PARAMS: json.dumps(params(spec_dict, plan, packing, spec_hash), indent=1) + "\n",
+        PARAMS: json.dumps(params(spec_dict, plan, packing, spec_hash, membrane), indent=1) + "\n",
         "plan.json": json.dumps(plan.to_dict(), indent=2) + "\n",
     }
+    if membrane is not None:
+        files[MEMBRANE_JSON] = json.dumps(membrane.to_json()) + "\n"
+    return files

@@ -110,20 +110,26 @@ def canonical_table(raw: pd.DataFrame, stage: str, *, h0: float, r0: float, dt: 
     return table[CANONICAL_COLUMNS]
 
 
-def read_contact_forces(run_dir: Path) -> pd.DataFrame | None:
-    """The per-row contact-force dump (fx, fy, fz per contact), or None."""
+def read_contact_forces(run_dir: Path, n_particles: int | None = None) -> pd.DataFrame | None:
+    """The per-row contact-force dump (fx, fy, fz per contact), or None. Where the dump also has
+    the pair ids (LIGGGHTS membrane runs), only grain-grain contacts (ids <= n_particles) are kept."""
     path = run_dir / "contact_forces.dump"
     if not path.exists() or path.stat().st_size == 0:
         return None
     try:
-        return read_dump(path, columns=FORCE_COLUMNS)
+        frame = read_dump(path)
     except DumpParseError:
         return None
+    if n_particles is not None and "c_pgs[7]" in frame.columns:
+        frame = frame[(frame["c_pgs[7]"] <= n_particles) & (frame["c_pgs[8]"] <= n_particles)]
+    if not set(FORCE_COLUMNS) <= set(frame.columns):
+        return None
+    return frame[["step", *FORCE_COLUMNS]].rename(columns=FORCE_COLUMNS).reset_index(drop=True)
 
 
 def parse_run(run_dir: Path) -> pd.DataFrame:
     """The canonical table of a LIGGGHTS run directory (isotropic rows, then shear rows)."""
-    from .membrane import equal_volume_radii, has_membrane
+    from .membrane import equal_volume_radii, has_membrane, measured_membrane_forces
 
     plan = json.loads((run_dir / "plan.json").read_text())
     h0, r0 = shear_reference(run_dir)
@@ -132,6 +138,9 @@ def parse_run(run_dir: Path) -> pd.DataFrame:
         # the sample volume comes from the triangulated membrane: its equal-volume radius
         shear["wall_radius"] = equal_volume_radii(run_dir, shear)
         r0 = float(shear["wall_radius"].iloc[0])
+        measured = measured_membrane_forces(run_dir, shear)
+        if measured is not None:  # LIGGGHTS: the grains' radial force on the membrane, from the contacts
+            shear["force_radial"] = shear["step"].map(measured.set_index("step")["radial_force"]).to_numpy()
     solids = sum(math.pi / 6 * t["diameter"] ** 3 * t["count"] for t in plan["sizes"])
     common = dict(h0=h0, r0=r0, dt=plan["timestep"], solid_volume=solids, n_particles=plan["n_particles"],
                   sigma3=plan["sigma3"], d_mean=plan["d_mean"], m_mean=plan["m_mean"])
@@ -142,7 +151,8 @@ def parse_run(run_dir: Path) -> pd.DataFrame:
         if len(iso):
             frames.append(canonical_table(iso, "isotropic", **common))
     if len(shear):
-        frames.append(canonical_table(shear, "shear", forces=read_contact_forces(run_dir), **common))
+        frames.append(canonical_table(shear, "shear", forces=read_contact_forces(run_dir, plan["n_particles"]),
+                                      **common))
     if not frames:
         raise ParseError(f"{run_dir}: no table rows")
     return pd.concat(frames, ignore_index=True)
@@ -158,8 +168,13 @@ def read_particles(run_dir: Path) -> pd.DataFrame:
 
 
 def read_contacts(run_dir: Path) -> pd.DataFrame:
-    """Contact snapshots: step, id1, id2, total/normal/tangential force, branch vector and unit normal."""
+    """Grain-grain contact snapshots: step, id1, id2, total/normal/tangential force, branch vector
+    and unit normal (grain-membrane contacts of LIGGGHTS membrane runs are left out, as in YADE's dumps)."""
     frame = read_dump(run_dir / "contacts.dump", columns=CONTACT_COLUMNS)
+    plan_path = run_dir / "plan.json"
+    if plan_path.exists():
+        n = json.loads(plan_path.read_text())["n_particles"]
+        frame = frame[(frame["id1"] <= n) & (frame["id2"] <= n)].reset_index(drop=True)
     branch = frame[["x2", "y2", "z2"]].to_numpy() - frame[["x1", "y1", "z1"]].to_numpy()
     length = np.linalg.norm(branch, axis=1)
     frame["lx"], frame["ly"], frame["lz"] = branch.T

@@ -23,7 +23,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ..membrane import enclosed_volume, radius_profile
+from ..membrane import enclosed_volume, nodal_pressure_forces, radius_profile
+from ..membrane_setup import MEMBRANE_JSON
 from .dumps import read_dump
 
 MEMBRANE_DUMP = "membrane.dump"
@@ -34,9 +35,13 @@ def has_membrane(run_dir: Path) -> bool:
     return (Path(run_dir) / MEMBRANE_DUMP).exists()
 
 
+def membrane_record(run_dir: Path) -> dict:
+    """The run's membrane.json (orchestrator.membrane_setup)."""
+    return json.loads((Path(run_dir) / MEMBRANE_JSON).read_text())
+
+
 def _lattice(run_dir: Path) -> tuple[np.ndarray, float, int]:
-    params = json.loads((Path(run_dir) / "params.json").read_text())
-    m = params["membrane"]
+    m = membrane_record(run_dir)
     return np.asarray(m["triangles"], dtype=int), float(m["diameter"]), int(m["n_around"])
 
 
@@ -68,16 +73,22 @@ def equal_volume_radii(run_dir: Path, raw: pd.DataFrame) -> np.ndarray:
 def membrane_table(run_dir: Path, table: pd.DataFrame) -> pd.DataFrame:
     """Per shear row: the membrane's axial force and its share of the deviator force, the radial
     force of the grains on it, intact and broken bonds."""
-    params = json.loads((Path(run_dir) / "params.json").read_text())
-    n_bonds = len(params["membrane"]["bonds"])
-    own = pd.read_csv(Path(run_dir) / MEMBRANE_TABLE, sep=r"\s+")
+    n_bonds = len(membrane_record(run_dir)["bonds"])
+    own = read_membrane_table(run_dir)
+    if "radial_force" not in own.columns:  # LIGGGHTS: measured from the contact and membrane dumps
+        from .liggghts import read_raw_table
+
+        measured = measured_membrane_forces(run_dir, read_raw_table(Path(run_dir) / "table_shear.txt"))
+        own = own.merge(measured, on="step", how="inner")
     shear = table[table["stage"] == "shear"][["step", "eps_a", "q", "wall_radius"]]
     merged = shear.merge(own, on="step", how="inner")
     deviator_force = merged["q"] * math.pi * merged["wall_radius"] ** 2
     merged["axial_share"] = merged["axial_force"] / deviator_force.where(deviator_force.abs() > 0)
     merged["broken_bonds"] = n_bonds - merged["intact_bonds"]
-    return merged[["step", "eps_a", "axial_force", "axial_share", "radial_force", "transmitted_pressure",
-                   "intact_bonds", "broken_bonds"]]
+    columns = ["step", "eps_a", "axial_force", "axial_share", "radial_force", "transmitted_pressure",
+               "intact_bonds", "broken_bonds"]
+    extra = [c for c in ("pressure_error", "pressure_error_rms") if c in merged.columns]
+    return merged[columns + extra]
 
 
 def membrane_profiles(run_dir: Path, table: pd.DataFrame, strains: tuple[float, ...] = (0.0, 0.05, 0.10, 0.15)
@@ -98,3 +109,95 @@ def membrane_profiles(run_dir: Path, table: pd.DataFrame, strains: tuple[float, 
         rows += [{"eps_a": float(hit["eps_a"]), "step": int(hit["step"]), "z": float(zi), "radius": float(ri - d / 2)}
                  for zi, ri in zip(z, r)]
     return pd.DataFrame(rows)
+
+
+def read_membrane_table(run_dir: Path) -> pd.DataFrame:
+    """table_membrane.txt (YADE: step axial_force radial_force transmitted_pressure intact_bonds;
+    LIGGGHTS: step axial_force intact_bonds), one row per step."""
+    own = pd.read_csv(Path(run_dir) / MEMBRANE_TABLE, sep=r"\s+", comment="#")
+    return own.drop_duplicates("step", keep="last").reset_index(drop=True)
+
+
+def _applied_radial_load(inner_rho: np.ndarray, n_around: int, row_rise: float, sigma3: float) -> np.ndarray:
+    """The inward radial load LIGGGHTS' fix addforce puts on each free sphere: sigma3 times the
+    chord 2 sin(π/n) ρ_inner times the row spacing (orchestrator.engines.liggghts.membrane_deck)."""
+    return sigma3 * 2.0 * math.sin(math.pi / n_around) * inner_rho * row_rise
+
+
+def measured_membrane_forces(run_dir: Path, raw: pd.DataFrame) -> pd.DataFrame | None:
+    """Per dumped step of a LIGGGHTS membrane run (None for YADE, which measures in-process):
+
+    - ``radial_force``: the grains' outward radial force on all membrane spheres (N), from the
+      grain-membrane contacts of contact_forces.dump;
+    - ``transmitted_pressure``: sigma3 times the grains' radial force on the free rows over the
+      cell-pressure load applied to those rows (Pa), as YADE reports it;
+    - ``pressure_error``: the applied (atom-style) load on the free rows over the exact seed 000
+      Eq. 1 load (triangles of the inner surface, a third to each vertex), minus 1;
+    - ``pressure_error_rms``: RMS over free spheres of |F_applied - F_exact| / mean |F_exact|.
+
+    ``raw`` is the raw shear table (step, z_top, z_bottom)."""
+    record = membrane_record(run_dir)
+    own = read_membrane_table(run_dir)
+    if "radial_force" in own.columns:
+        return None
+    plan = json.loads((Path(run_dir) / "plan.json").read_text())
+    n_grains, sigma3 = int(plan["n_particles"]), float(plan["sigma3"])
+    d, n_around, n_rows = float(record["diameter"]), int(record["n_around"]), int(record["n_rows"])
+    triangles = np.asarray(record["triangles"], dtype=int)
+    free = np.asarray(record["end"]) == 0
+    contacts = read_dump(Path(run_dir) / "contact_forces.dump")
+    ids1, ids2 = contacts["c_pgs[7]"].to_numpy(), contacts["c_pgs[8]"].to_numpy()
+    first_is_membrane = (ids1 > n_grains) & (ids2 <= n_grains)
+    second_is_membrane = (ids2 > n_grains) & (ids1 <= n_grains)
+    keep = first_is_membrane | second_is_membrane
+    c = contacts[keep]
+    m1 = first_is_membrane[keep]
+    force_on_membrane = np.where(m1[:, None], 1.0, -1.0) * c[["c_pgs[10]", "c_pgs[11]", "c_pgs[12]"]].to_numpy()
+    xy = np.where(m1[:, None], c[["c_pgs[1]", "c_pgs[2]"]].to_numpy(), c[["c_pgs[4]", "c_pgs[5]"]].to_numpy())
+    node = np.where(m1, c["c_pgs[7]"].to_numpy(), c["c_pgs[8]"].to_numpy()).astype(int) - n_grains - 1
+    radial = (force_on_membrane[:, 0] * xy[:, 0] + force_on_membrane[:, 1] * xy[:, 1]) / np.hypot(xy[:, 0], xy[:, 1])
+    per_step = pd.DataFrame({"step": c["step"].to_numpy(), "radial": radial, "free": free[node]})
+    total = per_step.groupby("step")["radial"].sum()
+    on_free = per_step[per_step["free"]].groupby("step")["radial"].sum()
+    positions = membrane_positions(run_dir)
+    heights = raw.drop_duplicates("step").set_index("step")
+    rows = []
+    for step, pos in positions.items():
+        if step not in heights.index or step not in total.index:
+            continue
+        h = float(heights.at[step, "z_top"] - heights.at[step, "z_bottom"])
+        rho = np.hypot(pos[:, 0], pos[:, 1])
+        inner = pos.copy()
+        inner[:, :2] -= 0.5 * d * pos[:, :2] / rho[:, None]
+        applied = _applied_radial_load(rho - 0.5 * d, n_around, (h - d) / (n_rows - 1), sigma3)
+        exact_vec = nodal_pressure_forces(inner, triangles, sigma3)
+        applied_vec = np.zeros_like(exact_vec)
+        applied_vec[:, :2] = -applied[:, None] * pos[:, :2] / rho[:, None]
+        exact_radial = -(exact_vec[:, 0] * pos[:, 0] + exact_vec[:, 1] * pos[:, 1]) / rho
+        load_free = float(applied[free].sum())
+        error = np.linalg.norm((applied_vec - exact_vec)[free], axis=1)
+        rows.append({
+            "step": step, "radial_force": float(total[step]),
+            "transmitted_pressure": sigma3 * float(on_free.get(step, 0.0)) / load_free,
+            "pressure_error": load_free / float(exact_radial[free].sum()) - 1.0,
+            "pressure_error_rms": float(np.sqrt(np.mean(error**2)) / np.mean(np.linalg.norm(exact_vec[free], axis=1))),
+        })
+    return pd.DataFrame(rows)
+
+
+def membrane_summary(own: pd.DataFrame, summary: dict) -> dict:
+    """The membrane's figures for summary.json: bonds broken by the end, the membrane's share of the
+    axial load at the peak deviator (seed 000 Fig. 6), the mean pressure it transmits to the grains."""
+    if own.empty:
+        return {}
+    peak_strain = summary.get("eps_a_at_peak", float("nan"))
+    at_peak = own.iloc[int(np.argmin(np.abs(own["eps_a"].to_numpy() - peak_strain)))]
+    out = {
+        "membrane_broken_bonds": int(own["broken_bonds"].iloc[-1]),
+        "membrane_axial_share_at_peak": float(at_peak["axial_share"]),
+        "membrane_transmitted_pressure_mean": float(own["transmitted_pressure"].mean()),
+    }
+    if "pressure_error" in own.columns:
+        out["membrane_pressure_error_max"] = float(own["pressure_error"].abs().max())
+        out["membrane_pressure_error_rms_mean"] = float(own["pressure_error_rms"].mean())
+    return out

@@ -1,0 +1,135 @@
+"""The flexible bonded-sphere membrane (seed 000 §3) on the real LIGGGHTS and YADE binaries, smoke
+sample (configs/smoke_membrane.yaml, sheared to 15 %), and a weak-bond copy that must break bonds."""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from orchestrator.membrane import enclosed_volume
+from orchestrator.parsing.dumps import read_dump
+from orchestrator.parsing.liggghts import read_particles
+from orchestrator.specio import SpecError, load_spec, parse_spec, rebuild, spec_to_dict
+
+from .conftest import ENGINE_MARKS, ROOT
+
+MEMBRANE = ROOT / "configs" / "smoke_membrane.yaml"
+#: A bond strength (Pa) whose breaking force, 1.75e5 π (0.5 mm)² = 0.137 N, lies above the bond tensions
+#: at installation (at most 0.105 N) and below the largest while the membrane bulges (0.164 N at 8 %, LIGGGHTS).
+WEAK_BONDS = 1.75e5
+ENGINES = [pytest.param(e, marks=[m, pytest.mark.solver]) for e, m in ENGINE_MARKS.items()]
+
+
+def _run(spec, root):
+    from orchestrator.api import run_loaded
+
+    return run_loaded(spec, root, source=str(MEMBRANE), quiet=True)
+
+
+@pytest.fixture(scope="module", params=ENGINES)
+def membrane_run(request, tmp_path_factory):
+    spec = rebuild(load_spec(MEMBRANE), {"engine": request.param})
+    return _run(spec, tmp_path_factory.mktemp(f"membrane_{request.param}"))
+
+
+def _record(run) -> dict:
+    return json.loads((run.path / "membrane.json").read_text())
+
+
+def test_membrane_needs_the_linear_law():
+    data = spec_to_dict(load_spec(MEMBRANE))
+    data["contact"].update(law="hertz", youngs_modulus=7.0e7, poisson_ratio=0.3, kn=None, ks=None)
+    data["contact"]["wall"].update(kn=None, ks=None)
+    with pytest.raises(SpecError) as info:
+        parse_spec(data, "m.yaml")
+    assert "m.yaml: contact.law = 'hertz'" in str(info.value)
+
+
+def test_membrane_renders_for_both_engines_from_one_description():
+    from orchestrator.api import render_spec
+
+    spec = load_spec(MEMBRANE)
+    files = {e: render_spec(rebuild(spec, {"engine": e})).files for e in ("liggghts", "yade")}
+    assert files["liggghts"]["membrane.json"] == files["yade"]["membrane.json"]
+    record = json.loads(files["liggghts"]["membrane.json"])
+    data = files["liggghts"]["particles.data"]
+    assert f"{len(record['bonds'])} bonds" in data and "2 bond types" in data
+    # harmonic K = kn / 2, and every bond type gets its installed rest length
+    assert "bond_coeff      1 250.0 $(sqrt(" in files["liggghts"]["in.triaxial"]
+
+
+@pytest.mark.solver
+def test_membrane_volume_equals_the_cylinder_right_after_installation(membrane_run):
+    stdout = (membrane_run.path / "stdout.txt").read_text()
+    m = re.search(r"CTT_MEMBRANE_INSTALLED R (\S+) z_bottom (\S+) z_top (\S+)", stdout)
+    radius, zb, zt = (float(v) for v in m.groups())
+    record = _record(membrane_run)
+    pos = read_dump(membrane_run.path / "membrane_installed.dump").sort_values("id")[["x", "y", "z"]].to_numpy()
+    volume = enclosed_volume(pos, np.asarray(record["triangles"]), zb, zt, 0.5 * record["diameter"])
+    assert volume == pytest.approx(math.pi * radius**2 * (zt - zb), rel=0.005)
+
+
+@pytest.mark.solver
+def test_no_grain_leaves_the_membrane_and_no_bond_breaks(membrane_run):
+    record = _record(membrane_run)
+    membrane = read_dump(membrane_run.path / "membrane.dump")
+    grains = read_particles(membrane_run.path)
+    assert grains["id"].max() == json.loads((membrane_run.path / "plan.json").read_text())["n_particles"]
+    checked = 0
+    for step, g in grains.groupby("step"):
+        shell = membrane[membrane["step"] == step]
+        if shell.empty:
+            continue
+        checked += 1
+        outer = np.hypot(shell["x"], shell["y"]).max()
+        assert (np.hypot(g["x"], g["y"]) < outer).all(), step
+        assert (g["z"] > shell["z"].min() - record["diameter"]).all()
+        assert (g["z"] < shell["z"].max() + record["diameter"]).all()
+    assert checked >= 5
+    table = pd.read_csv(membrane_run.path / "membrane.csv")
+    assert table["eps_a"].max() > 0.14  # sheared to 15 %
+    assert (table["broken_bonds"] == 0).all()
+
+
+@pytest.mark.solver
+def test_membrane_bulges_and_transmits_the_cell_pressure(membrane_run):
+    table = pd.read_csv(membrane_run.path / "results.csv")
+    shear = table[table["stage"] == "shear"]
+    assert shear["wall_radius"].iloc[-1] > shear["wall_radius"].iloc[0]  # the membrane bulges out
+    profile = pd.read_csv(membrane_run.path / "membrane_profile.csv")
+    last = profile[profile["eps_a"] == profile["eps_a"].max()]
+    middle = last.iloc[len(last) // 2]["radius"]
+    assert middle > last.iloc[1]["radius"] and middle > last.iloc[-2]["radius"]  # barrel shape
+    own = pd.read_csv(membrane_run.path / "membrane.csv")
+    assert own["transmitted_pressure"].mean() == pytest.approx(1.0e5, rel=0.15)
+
+
+@pytest.mark.solver
+def test_liggghts_pressure_approximation_error_is_measured(membrane_run):
+    own = pd.read_csv(membrane_run.path / "membrane.csv")
+    if "pressure_error" not in own.columns:
+        pytest.skip("YADE applies seed 000 Eq. 1 exactly")
+    # the atom-style load (chord x row spacing, radial) against the exact triangle formula: the total
+    # on the free rows agrees closely, the per-sphere vectors less so (dimples tilt the triangles)
+    assert own["pressure_error"].abs().max() < 0.02
+    assert (own["pressure_error_rms"] > 0).all() and (own["pressure_error_rms"] < 1.0).all()
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_a_bond_beyond_its_strength_breaks_and_is_counted(engine, tmp_path):
+    spec = rebuild(load_spec(MEMBRANE), {"engine": engine, "name": "weak_membrane",
+                                         "boundary": {"bond_strength": WEAK_BONDS},
+                                         "stages": {"shear": {"target_axial_strain": 0.10}}})
+    run = _run(spec, tmp_path)
+    own = pd.read_csv(run.path / "membrane.csv")
+    assert own["broken_bonds"].iloc[-1] > 0
+    assert own["broken_bonds"].is_monotonic_increasing
+    if engine == "liggghts":  # the deck logs every break with the force that exceeded the strength
+        breaking_force = _record(run)["bond_force"]
+        forces = [float(f) for f in re.findall(r"CTT_BOND_BROKEN .* force (\S+)", (run.path / "stdout.txt").read_text())]
+        assert forces and min(forces) >= breaking_force
