@@ -43,8 +43,8 @@ def _initial_window(shear: pd.DataFrame, i_peak: int) -> pd.DataFrame:
     q_peak = shear["q"].iloc[i_peak]
     window = shear.iloc[: i_peak + 1]
     window = window[window["q"] <= 0.5 * q_peak]
-    if len(window) < MIN_FIT_POINTS:
-        window = shear.iloc[: max(MIN_FIT_POINTS, i_peak + 1)]
+    if len(window) < MIN_FIT_POINTS:  # coarse output: the first rows (not the curve up to the peak)
+        window = shear.iloc[:MIN_FIT_POINTS]
     return window
 
 
