@@ -19,9 +19,11 @@ from orchestrator.specio import SpecError, load_spec, parse_spec, rebuild, spec_
 from .conftest import ENGINE_MARKS, ROOT
 
 MEMBRANE = ROOT / "configs" / "smoke_membrane.yaml"
-#: A bond strength (Pa) whose breaking force, 1.75e5 π (0.5 mm)² = 0.137 N, lies above the bond tensions
-#: at installation (at most 0.105 N) and below the largest while the membrane bulges (0.164 N at 8 %, LIGGGHTS).
-WEAK_BONDS = 1.75e5
+#: Bond strengths (Pa) that break a few bonds of the smoke membrane without tearing it open. The
+#: largest bond tension of the intact smoke membrane is about 0.16 N in LIGGGHTS (0.188 N breaks
+#: 3 bonds; 0.157 N tears the membrane and a grain escapes); YADE's lattice, 1.5 times stiffer
+#: in-plane (shear springs), breaks bonds at 0.137 N but none at 0.188 N.
+WEAK_BONDS = {"liggghts": 2.4e5, "yade": 1.75e5}
 ENGINES = [pytest.param(e, marks=[m, pytest.mark.solver]) for e, m in ENGINE_MARKS.items()]
 
 
@@ -123,7 +125,7 @@ def test_liggghts_pressure_approximation_error_is_measured(membrane_run):
 @pytest.mark.parametrize("engine", ENGINES)
 def test_a_bond_beyond_its_strength_breaks_and_is_counted(engine, tmp_path):
     spec = rebuild(load_spec(MEMBRANE), {"engine": engine, "name": "weak_membrane",
-                                         "boundary": {"bond_strength": WEAK_BONDS},
+                                         "boundary": {"bond_strength": WEAK_BONDS[engine]},
                                          "stages": {"shear": {"target_axial_strain": 0.10}}})
     run = _run(spec, tmp_path)
     own = pd.read_csv(run.path / "membrane.csv")

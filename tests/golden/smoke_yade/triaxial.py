@@ -8,6 +8,7 @@ import math
 import os
 import sys
 import traceback
+import time
 
 from yade import *  # noqa: F401,F403  (O, engines, utils are also builtins under `yade -x`)
 from yade import utils
@@ -20,6 +21,8 @@ FORCE_HEADER = "c_pgs[10] c_pgs[11] c_pgs[12]"
 
 def say(text):
     print(text)
+    if text.startswith(("CTT_STAGE", "CTT_DONE")):  # wall clock at stage boundaries (bench/bench_membrane.py)
+        print("CTT_CLOCK step %d wall %.6f" % (O.iter, time.time()))
     sys.stdout.flush()
 
 
@@ -336,8 +339,11 @@ class MembraneBoundary(object):
     def intact_bonds(self):
         count = 0
         for i, j in P["membrane"]["bonds"]:
-            inter = O.interactions[self.ids[i], self.ids[j]]
-            if inter is not None and inter.isReal and not inter.phys.cohesionBroken:
+            try:
+                inter = O.interactions[self.ids[i], self.ids[j]]
+            except IndexError:  # a broken bond whose spheres have since separated
+                continue
+            if inter.isReal and not inter.phys.cohesionBroken:
                 count += 1
         return count
 
