@@ -1,4 +1,4 @@
-"""Command line: ctt validate | render | run | series | report | compare | summarize."""
+"""Command line: ctt validate | render | run | series | report | compare | summarize | synth | diagnose."""
 
 from __future__ import annotations
 
@@ -123,6 +123,37 @@ def _cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_synth(args: argparse.Namespace) -> int:
+    from .diagnose.synth import parse_effects, parse_noise, synth
+    from .specio import load_spec
+
+    base = load_spec(args.spec)
+    truth = synth(base, parse_effects(args.effect or [], base), args.sigma3, Path(args.out), Path(args.runs_dir),
+                  parse_noise(args.noise), seed=args.seed, scale=args.scale, every=args.every, rng_seed=args.rng_seed,
+                  workers=args.workers, truth_path=Path(args.truth) if args.truth else None)
+    for path in truth["files"]:
+        print(f"measured: {path}")
+    print(f"truth (not for diagnose): {args.truth or Path(args.out) / 'truth.json'} "
+          f"(seed {truth['seed']}, {truth['particle_counts'][0]} grains)")
+    return 0
+
+
+def _cmd_diagnose(args: argparse.Namespace) -> int:
+    from .diagnose.report import cli_lines, write_report
+    from .diagnose.workflow import Options, diagnose
+    from .specio import load_spec
+
+    options = Options(seeds=args.seeds, iterations=args.iterations, refit_iterations=args.refit_iterations,
+                      top=args.top, effects=args.effects, exclude=args.exclude or (),
+                      include_expensive=args.include_expensive, bic_threshold=args.bic_threshold,
+                      workers=args.workers, dask=args.dask, timeout=args.timeout)
+    result = diagnose(load_spec(args.spec), args.measured, Path(args.runs_dir), options)
+    for line in cli_lines(write_report(result, Path(args.out))):
+        print(line)
+    print(f"report: {Path(args.out) / 'report.html'}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="ctt", description="Virtual conventional triaxial tests with DEM solvers")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -171,7 +202,44 @@ def build_parser() -> argparse.ArgumentParser:
                    help="measured lab data (CSV, units in the header) to overlay and fit")
     p.add_argument("--out", required=True, metavar="DIR", help="directory for report.html and its files")
     p.set_defaults(func=_cmd_compare)
+    _add_diagnose_parsers(sub)
     return parser
+
+
+def _add_diagnose_parsers(sub: argparse._SubParsersAction) -> None:
+    """ctt synth and ctt diagnose (orchestrator/diagnose)."""
+    p = sub.add_parser("synth", help="hidden-effect 'measured' curves from a truth spec (truth stored apart)")
+    p.add_argument("--spec", required=True, help="the truth spec (effects may also be set with --effect)")
+    p.add_argument("--effect", action="append", metavar="NAME=VALUE", help="switch a library effect on")
+    p.add_argument("--sigma3", type=float, nargs="+", required=True, help="confining pressures (Pa), one file each")
+    p.add_argument("--noise", default="q=1%,eps_v=1e-4,corr=0.01", help="q=<Pa|%%>,eps_v=<strain>,corr=<strain>")
+    p.add_argument("--seed", type=int, default=None, help="packing seed of the truth (default: spec seed + 1000)")
+    p.add_argument("--scale", type=float, default=1.1, help="sample size factor of the truth (other grain count)")
+    p.add_argument("--every", type=int, default=2, help="keep every n-th output row")
+    p.add_argument("--rng-seed", type=int, default=0, help="seed of the noise")
+    p.add_argument("--truth", default=None, help="where to write the truth (default OUT/truth.json)")
+    p.add_argument("--out", required=True)
+    p.add_argument("--runs-dir", default="runs")
+    p.add_argument("--workers", type=int, default=None)
+    p.set_defaults(func=_cmd_synth)
+    p = sub.add_parser("diagnose", help="calibrate, find and add the missing effect, report the gap")
+    p.add_argument("--spec", required=True, help="the base spec")
+    p.add_argument("--measured", action="extend", nargs="+", required=True, metavar="FILE.csv",
+                   help="measured tests, one per confining pressure")
+    p.add_argument("--out", required=True)
+    p.add_argument("--runs-dir", default="runs")
+    p.add_argument("--seeds", type=int, default=2, help="packing seeds per model point (scatter estimate)")
+    p.add_argument("--iterations", type=int, default=2, help="Gauss-Newton steps of the base calibration")
+    p.add_argument("--refit-iterations", type=int, default=3, help="Gauss-Newton steps of each candidate refit")
+    p.add_argument("--top", type=int, default=2, help="candidates refitted")
+    p.add_argument("--effects", nargs="+", default=None, help="only these library effects")
+    p.add_argument("--exclude", nargs="+", default=None, help="leave these library effects out")
+    p.add_argument("--include-expensive", action="store_true", help="also the expensive effects (membrane)")
+    p.add_argument("--bic-threshold", type=float, default=6.0)
+    p.add_argument("--workers", type=int, default=None)
+    p.add_argument("--dask", metavar="ADDRESS", default=None)
+    p.add_argument("--timeout", type=float, default=3600.0, help="seconds before a run's solver is killed")
+    p.set_defaults(func=_cmd_diagnose)
 
 
 def main(argv: list[str] | None = None) -> int:

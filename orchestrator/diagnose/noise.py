@@ -81,6 +81,11 @@ def measurement_sigma(layout: Layout, measured: Sequence[MeasuredData], draws: i
                 v = v + rng.normal(0, 1, len(v)) * data.eps_v_err
             samples.append(layout.block_vector(b, Curve(base.eps_a, q, v)))
         out[layout.mask(block=b)] = np.nanstd(np.array(samples), axis=0)
+        keep = layout.blocks[b].curve_mask
+        for kind, err in (("q", data.q_err), ("eps_v", data.eps_v_err)):  # curve rows: the stated values
+            m = layout.mask(block=b, kind=kind)
+            if m.any():
+                out[m] = err[: len(keep)][keep] if err is not None else 0.0
     return out
 
 

@@ -1,0 +1,99 @@
+"""Fitted parameters: their spec key, prior range and the internal coordinate the fits use.
+
+Base parameters (sliding friction, contact stiffness) are fitted in log space; effect
+parameters linearly on their prior range mapped to [0, 1]. A parameter knows how to write
+its value into a spec mapping (``apply``), so the fits never touch spec internals.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Callable, Optional
+
+from ..spec import Spec
+
+SpecDict = dict[str, Any]
+
+
+def get_path(data: SpecDict, key: str) -> Any:
+    """The value at a dotted key path of a spec mapping (None when absent)."""
+    node: Any = data
+    for part in key.split("."):
+        if not isinstance(node, dict) or part not in node:
+            return None
+        node = node[part]
+    return node
+
+
+def set_path(data: SpecDict, key: str, value: Any) -> SpecDict:
+    """A copy of ``data`` with the dotted key path set (intermediate mappings created)."""
+    head, _, rest = key.partition(".")
+    out = dict(data)
+    out[head] = set_path(dict(out.get(head) or {}), rest, value) if rest else value
+    return out
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """One fitted number: prior range [lo, hi], log or linear internal coordinate."""
+
+    name: str
+    key: str
+    lo: float
+    hi: float
+    log: bool = False
+    unit: str = "-"
+    description: str = ""
+    apply: Optional[Callable[[SpecDict, float, Spec], SpecDict]] = field(default=None, compare=False, repr=False)
+
+    def to_x(self, value: float) -> float:
+        """Internal coordinate of a value (log, or position in the prior range)."""
+        if self.log:
+            return math.log(value)
+        return (value - self.lo) / (self.hi - self.lo)
+
+    def from_x(self, x: float) -> float:
+        if self.log:
+            return math.exp(x)
+        return self.lo + x * (self.hi - self.lo)
+
+    @property
+    def x_bounds(self) -> tuple[float, float]:
+        return self.to_x(self.lo), self.to_x(self.hi)
+
+    def write(self, data: SpecDict, value: float, base: Spec) -> SpecDict:
+        """``data`` with this parameter set to ``value``."""
+        if self.apply is not None:
+            return self.apply(data, value, base)
+        return set_path(data, self.key, float(value))
+
+
+def _set_stiffness(data: SpecDict, value: float, base: Spec) -> SpecDict:
+    """kn = value, with ks scaled by the same factor (the kn/ks ratio is kept)."""
+    factor = value / float(base.contact.kn)  # type: ignore[arg-type]
+    data = set_path(data, "contact.kn", float(value))
+    return set_path(data, "contact.ks", float(base.contact.ks) * factor)  # type: ignore[arg-type]
+
+
+def base_parameters(base: Spec, friction_range: tuple[float, float] = (0.05, 2.0),
+                    stiffness_factor: float = 5.0) -> list[tuple[Parameter, float]]:
+    """The base model's own parameters with their starting values: friction and stiffness."""
+    mu0 = base.contact.friction
+    start_mu = mu0 if mu0 > 0 else 0.1
+    lo, hi = min(friction_range[0], start_mu), max(friction_range[1], start_mu)
+    out = [(Parameter("friction", "contact.friction", lo, hi, log=True, description="sliding friction μ"), start_mu)]
+    if base.contact.law == "linear":
+        kn0 = float(base.contact.kn)  # type: ignore[arg-type]
+        lo_k = kn0 / stiffness_factor
+        if base.engine == "yade":  # ViscElPhys series rule: wall stiffness below 2 kn (spec check)
+            wall = max(base.contact.wall.kn or kn0, base.contact.wall.ks or kn0)
+            lo_k = max(lo_k, 0.51 * wall)
+        out.append((Parameter("stiffness", "contact.kn", lo_k, kn0 * stiffness_factor, log=True, unit="N/m",
+                              description="normal contact stiffness kn (ks scaled with it)", apply=_set_stiffness),
+                    kn0))
+    else:
+        e0 = float(base.contact.youngs_modulus)  # type: ignore[arg-type]
+        out.append((Parameter("stiffness", "contact.youngs_modulus", e0 / stiffness_factor, e0 * stiffness_factor,
+                              log=True, unit="Pa", description="grain Young's modulus (Hertz)"), e0))
+    return out

@@ -1,0 +1,189 @@
+"""Model evaluations through the series machinery: θ → specs (σ3 × seed) → parallel cached runs → curves.
+
+A point θ maps parameter names to values (base parameters and effect parameters). Each point
+is run at every measured σ3 with the same K packing seeds (common random numbers: the
+perturbed runs of a finite difference start from the same packings as the reference). All the
+runs of a batch of points go into one :func:`orchestrator.series.run_series` call, so they run
+in parallel, and a run directory named by its spec is never run twice. An effect at its null
+value is not applied (the base spec stays as it is).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Optional, Sequence
+
+import numpy as np
+import pandas as pd
+
+from ..analysis import shear_rows, virgin_mask
+from ..errors import CttError, SpecError
+from ..rundir import run_dir_for
+from ..series import Member, Series, run_series
+from ..spec import Spec
+from ..specio import parse_spec, spec_hash, spec_to_dict
+from .effects import Effect
+from .observation import Curve
+from .parameters import Parameter, set_path
+
+Theta = dict[str, float]
+
+
+@dataclass
+class Prediction:
+    """The runs of one point θ: per block (σ3), the curves of every finished seed."""
+
+    theta: Theta
+    curves: list[list[Curve]]
+    run_dirs: list[list[str]]
+    failed: list[str] = field(default_factory=list)
+
+    @property
+    def ok(self) -> bool:
+        return not self.failed and all(self.curves)
+
+
+@dataclass
+class RunStats:
+    """How many solver runs were started, reused from the cache, and how long it took."""
+
+    started: int = 0
+    reused: int = 0
+    failed: int = 0
+    batches: int = 0
+    wall_seconds: float = 0.0
+
+
+def read_curve(run_dir: Path) -> Curve:
+    """The virgin shear curve of a finished run directory (results.csv)."""
+    table = pd.read_csv(Path(run_dir) / "results.csv")
+    shear = shear_rows(table)
+    shear = shear[virgin_mask(shear["eps_a"].to_numpy())]
+    return Curve(shear["eps_a"].to_numpy(float), shear["q"].to_numpy(float), shear["eps_v"].to_numpy(float))
+
+
+def apply_theta(base: Spec, theta: Theta, parameters: dict[str, Parameter], effects: dict[str, Effect]) -> dict:
+    """The base spec's mapping with the base parameters and the spec effects of θ written in
+    (an effect at its null value is left off)."""
+    data = spec_to_dict(base)
+    theta = {name: float(f"{value:.9g}") for name, value in theta.items()}  # stable run names
+    for name, value in theta.items():
+        if name in parameters:
+            data = parameters[name].write(data, value, base)
+    for effect in effects.values():
+        name = effect.parameter.name
+        if name in theta and effect.kind == "spec" and not np.isclose(theta[name], effect.null_value(base)):
+            data = effect.apply_spec(data, theta[name], base)
+    return data
+
+
+def _digest(data: dict) -> str:
+    return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:10]
+
+
+class Evaluator:
+    """Runs points θ for one base spec, a list of σ3 and K seeds; keeps count of solver runs."""
+
+    def __init__(self, base: Spec, sigma3: Sequence[float], seeds: Sequence[int], runs_root: Path,
+                 parameters: dict[str, Parameter], effects: dict[str, Effect], workers: Optional[int] = None,
+                 dask: Optional[str] = None, timeout: float = 3600.0, prefix: str = "dg"):
+        self.base = base
+        self.sigma3 = [float(s) for s in sigma3]
+        self.seeds = [int(s) for s in seeds]
+        self.runs_root = Path(runs_root)
+        self.parameters = parameters
+        self.effects = effects
+        self.workers = workers
+        self.dask = dask
+        self.timeout = timeout
+        self.prefix = prefix
+        self.stats = RunStats()
+        self._done: dict[str, Optional[str]] = {}  # spec hash -> run dir (None: failed)
+        self._curves: dict[str, Curve] = {}
+
+    # ------------------------------------------------------------------ specs
+    def spec_data(self, theta: Theta, sigma3: float, seed: int) -> dict:
+        """The spec mapping of one run (validated later)."""
+        data = apply_theta(self.base, theta, self.parameters, self.effects)
+        data = set_path(data, "stages.isotropic.sigma3", float(sigma3))
+        data["seed"] = int(seed)
+        data.pop("name", None)
+        data["name"] = f"{self.prefix}-{self.base.name[:24]}-{_digest(data)}"
+        return data
+
+    def spec(self, theta: Theta, sigma3: float, seed: int) -> Spec:
+        data = self.spec_data(theta, sigma3, seed)
+        return parse_spec(data, f"diagnose point {theta} (sigma3 = {sigma3:g} Pa, seed {seed})")
+
+    # ------------------------------------------------------------------ running
+    def evaluate(self, thetas: Sequence[Theta], label: str = "batch") -> list[Prediction]:
+        """Run every point (one parallel series for all missing runs) and read their curves."""
+        start = time.perf_counter()
+        plan: list[list[list[Spec]]] = [[[self.spec(t, s, k) for k in self.seeds] for s in self.sigma3] for t in thetas]
+        todo: dict[str, Spec] = {}
+        for per_point in plan:
+            for per_block in per_point:
+                for spec in per_block:
+                    h = spec_hash(spec)
+                    if h not in self._done and h not in todo:
+                        todo[h] = spec
+        if todo:
+            series = Series(f"{self.prefix}-{label}", "ctt diagnose", {}, "product")
+            for i, spec in enumerate(todo.values()):
+                if run_dir_for(self.runs_root, spec.name, spec_hash(spec)).is_finished():
+                    self.stats.reused += 1
+                else:
+                    self.stats.started += 1
+                series.members.append(Member(i + 1, {"point": spec.name}, spec))
+            out = run_series(series, self.runs_root, workers=self.workers, dask=self.dask, timeout=self.timeout,
+                             quiet=True)
+            record = json.loads((out / "series.json").read_text())
+            for h, member in zip(todo, record["members"]):
+                ok = member["state"] == "finished" and member.get("run_dir")
+                self._done[h] = member["run_dir"] if ok else None
+                if not ok:
+                    self.stats.failed += 1
+            self.stats.batches += 1
+        predictions = []
+        for theta, per_point in zip(thetas, plan):
+            curves, dirs, failed = [], [], []
+            for per_block in per_point:
+                block_curves, block_dirs = [], []
+                for spec in per_block:
+                    run_dir = self._done.get(spec_hash(spec))
+                    if run_dir is None:
+                        failed.append(spec.name)
+                        continue
+                    block_curves.append(self._transformed(run_dir, theta))
+                    block_dirs.append(run_dir)
+                curves.append(block_curves)
+                dirs.append(block_dirs)
+            predictions.append(Prediction(dict(theta), curves, dirs, failed))
+        self.stats.wall_seconds += time.perf_counter() - start
+        return predictions
+
+    def _transformed(self, run_dir: str, theta: Theta) -> Curve:
+        if run_dir not in self._curves:
+            self._curves[run_dir] = read_curve(Path(run_dir))
+        curve = self._curves[run_dir]
+        for effect in self.effects.values():
+            name = effect.parameter.name
+            if effect.kind == "transform" and name in theta:
+                curve = effect.apply_curve(curve, theta[name], self.base)
+        return curve
+
+
+def check_runnable(evaluator: Evaluator, theta: Theta) -> None:
+    """Validate every spec of a point before anything runs (one-line SpecError otherwise)."""
+    for s in evaluator.sigma3:
+        for k in evaluator.seeds:
+            try:
+                evaluator.spec(theta, s, k)
+            except SpecError:
+                raise
+            except CttError as exc:  # pragma: no cover - defensive
+                raise SpecError([str(exc)]) from None

@@ -1,0 +1,72 @@
+"""Accepting an effect: ΔBIC with an effective sample size, and a left-out confining pressure.
+
+BIC = χ² + k ln n_eff (χ² of the noise-weighted residuals, k fitted parameters, n_eff the
+effective number of independent observations, :mod:`.noise`). An effect is accepted when
+(1) ΔBIC = BIC_extended − BIC_base ≤ −threshold (default 6: strong evidence),
+(2) it predicts a confining pressure left out of the fit better than the base model does:
+for each σ3 in turn, both models are refitted on the others (on their local linear models)
+and the χ² of the left-out σ3 is summed (with a single σ3 this test is not available), and
+(3) its fitted value is not at its null value. An accepted effect leaves a χ² per effective
+observation; above ``fit_limit`` it is named with low confidence (it explains part of the gap
+only).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Optional, Sequence
+
+import numpy as np
+
+from .fit import LocalModel, solve_step, weighted_chi2
+
+BIC_THRESHOLD = 6.0
+FIT_LIMIT = 2.0
+
+
+def bic(chi2: float, k: int, n_eff: float) -> float:
+    return float(chi2 + k * math.log(max(n_eff, 1.0)))
+
+
+def loo_chi2(model: LocalModel, y_meas: np.ndarray, weight: np.ndarray, blocks: Sequence[np.ndarray],
+             lo: np.ndarray, hi: np.ndarray) -> Optional[float]:
+    """Σ over blocks of the χ² of a block predicted from a refit on the other blocks (None: < 2 blocks)."""
+    if len(blocks) < 2:
+        return None
+    total = 0.0
+    for rows in blocks:
+        x = solve_step(model, y_meas, weight, lo, hi, rows=~rows)
+        total += weighted_chi2(model.predict(x), y_meas, weight, rows)
+    return total
+
+
+@dataclass(frozen=True)
+class Decision:
+    """Why a candidate was accepted or rejected."""
+
+    accepted: bool
+    delta_bic: float
+    loo_base: Optional[float]
+    loo_extended: Optional[float]
+    at_null: bool
+    reasons: tuple[str, ...]
+
+
+def decide(chi2_base: float, k_base: int, chi2_ext: float, k_ext: int, n_eff: float,
+           loo_base: Optional[float], loo_ext: Optional[float], at_null: bool,
+           threshold: float = BIC_THRESHOLD) -> Decision:
+    """Apply the three acceptance rules; the reasons say which passed or failed."""
+    d = bic(chi2_ext, k_ext, n_eff) - bic(chi2_base, k_base, n_eff)
+    reasons = []
+    ok_bic = d <= -threshold
+    reasons.append(f"ΔBIC = {d:+.1f} ({'≤' if ok_bic else '>'} −{threshold:g})")
+    ok_loo = True
+    if loo_base is not None and loo_ext is not None:
+        ok_loo = loo_ext < loo_base
+        reasons.append(f"left-out σ3 χ² {loo_ext:.1f} vs base {loo_base:.1f} ({'better' if ok_loo else 'not better'})")
+    else:
+        reasons.append("left-out σ3 test not available (one σ3)")
+    if at_null:
+        reasons.append("fitted value at the null value (effect off)")
+    return Decision(ok_bic and ok_loo and not at_null, d, loo_base, loo_ext, at_null, tuple(reasons))

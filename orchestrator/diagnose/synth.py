@@ -1,0 +1,177 @@
+"""``ctt synth``: hidden-effect "measured" curves from a truth spec, with correlated noise.
+
+The truth is the given spec with library effects switched on (``--effect NAME=VALUE``), run
+with a different packing seed (default: the spec's seed + 1000) and a different particle
+count (the sample's diameter and height scaled by ``--scale``, default 1.1, at the same
+porosity: about 1.33 times the grains) at every σ3. Each run's shear curve (transform effects
+applied) is sampled every ``every``-th output row, and Gaussian noise correlated along the
+strain (exp(−|Δεa|/corr)) is added to q and εv. The files are in the measured-data format
+(:mod:`orchestrator.measured`) with ``# sigma3 = ... kPa`` and the stated uncertainty in
+``q_err`` and ``eps_v_err``. The truth (spec, effects, seed, counts, noise) goes to a separate
+``truth.json`` that ``ctt diagnose`` never reads.
+
+Noise: ``q=1%`` (of each curve's peak q) or ``q=2000`` (Pa), ``eps_v=1e-4`` (strain),
+``corr=0.01`` (correlation length in strain), comma-separated.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Optional, Sequence
+
+import numpy as np
+
+from ..errors import CttError, SpecError
+from ..series import Member, Series, run_series
+from ..spec import Spec
+from ..specio import parse_spec, spec_to_dict
+from .effects import LIBRARY
+from .noise import correlated_noise
+from .observation import Curve
+from .parameters import set_path
+from .runs import read_curve
+
+DEFAULT_NOISE = "q=1%,eps_v=1e-4,corr=0.01"
+
+
+@dataclass(frozen=True)
+class Noise:
+    """Noise of the synthetic data: q (absolute Pa, or relative to the peak), εv, correlation length."""
+
+    q: float = 0.01
+    q_relative: bool = True
+    eps_v: float = 1e-4
+    corr: float = 0.01
+
+    def q_sigma(self, peak: float) -> float:
+        return self.q * abs(peak) if self.q_relative else self.q
+
+
+def parse_noise(text: str) -> Noise:
+    """``q=1%,eps_v=1e-4,corr=0.01`` → :class:`Noise` (one-line SpecError otherwise)."""
+    values = asdict(Noise())
+    for item in filter(None, (t.strip() for t in text.split(","))):
+        key, sep, raw = item.partition("=")
+        key = key.strip()
+        allowed = "q=<Pa or %>, eps_v=<strain>, corr=<strain> (comma-separated)"
+        if not sep or key not in ("q", "eps_v", "corr"):
+            raise SpecError([f"--noise {text!r}: {item!r}: allowed: {allowed}"])
+        relative = raw.strip().endswith("%")
+        try:
+            number = float(raw.strip().rstrip("%"))
+        except ValueError:
+            raise SpecError([f"--noise {text!r}: {key} = {raw!r}: allowed: a number >= 0"]) from None
+        if number < 0 or not np.isfinite(number) or (relative and key != "q"):
+            raise SpecError([f"--noise {text!r}: {key} = {raw!r}: allowed: a number >= 0 (% only for q)"])
+        if key == "q":
+            values["q"], values["q_relative"] = (number / 100 if relative else number), relative
+        else:
+            values[key] = number
+    return Noise(**values)
+
+
+def parse_effects(items: Sequence[str], base: Spec) -> dict[str, float]:
+    """``NAME=VALUE`` items → {effect name: value}, checked against the library and the spec."""
+    out = {}
+    for item in items:
+        name, sep, raw = item.partition("=")
+        name = name.strip()
+        if name not in LIBRARY or not sep:
+            raise SpecError([f"--effect {item!r}: allowed: NAME=VALUE with NAME one of {', '.join(LIBRARY)}"])
+        effect = LIBRARY[name]
+        reason = effect.available(base)
+        if reason:
+            raise SpecError([f"--effect {name}: not available with this spec: {reason}"])
+        try:
+            value = float(raw)
+        except ValueError:
+            raise SpecError([f"--effect {name} = {raw!r}: allowed: a number"]) from None
+        p = effect.parameter
+        if not p.lo <= value <= p.hi:
+            raise SpecError([f"--effect {name} = {value:g}: allowed: the prior range [{p.lo:g}, {p.hi:g}] {p.unit}"])
+        out[name] = value
+    return out
+
+
+def truth_specs(base: Spec, effects: dict[str, float], sigma3: Sequence[float], seed: int,
+                scale: float) -> list[Spec]:
+    """The truth spec at each σ3 (validated; effects, seed and scale applied)."""
+    data = spec_to_dict(base)
+    data["seed"] = int(seed)
+    data = set_path(data, "sample.diameter", base.sample.diameter * scale)
+    data = set_path(data, "sample.height", base.sample.height * scale)
+    for name, value in effects.items():
+        effect = LIBRARY[name]
+        if effect.kind == "spec":
+            data = effect.apply_spec(data, value, base)
+    specs = []
+    for i, s in enumerate(sigma3):
+        member = set_path(data, "stages.isotropic.sigma3", float(s))
+        member["name"] = f"synth-{base.name[:32]}-{int(round(s / 1e3))}kPa"
+        specs.append(parse_spec(member, f"ctt synth truth (sigma3 = {s:g} Pa)"))
+    return specs
+
+
+def sample_curve(curve: Curve, every: int) -> Curve:
+    """Every ``every``-th point (the first at εa = 0 exactly)."""
+    idx = np.arange(0, len(curve.eps_a), max(1, every))
+    eps = curve.eps_a[idx].copy()
+    eps[0] = 0.0
+    return Curve(eps, curve.q[idx], None if curve.eps_v is None else curve.eps_v[idx])
+
+
+def write_measured(path: Path, curve: Curve, sigma3: float, q_err: float, v_err: float, note: str) -> None:
+    """One file in the measured-data format (%, kPa), uncertainty columns included."""
+    lines = [f"# {note}", f"# sigma3 = {sigma3 / 1e3:.6g} kPa",
+             "eps_a [%], q [kPa], eps_v [%], q_err [kPa], eps_v_err [%]"]
+    for e, q, v in zip(curve.eps_a, curve.q, curve.eps_v):  # type: ignore[arg-type]
+        lines.append(f"{100 * e:.6f}, {q / 1e3:.6f}, {100 * v:.6f}, {q_err / 1e3:.6f}, {100 * v_err:.6f}")
+    path.write_text("\n".join(lines) + "\n")
+
+
+def synth(base: Spec, effects: dict[str, float], sigma3: Sequence[float], out: Path, runs_root: Path,
+          noise: Noise = Noise(), seed: Optional[int] = None, scale: float = 1.1, every: int = 2,
+          rng_seed: int = 0, workers: Optional[int] = None, truth_path: Optional[Path] = None) -> dict:
+    """Run the truth, write one measured file per σ3 and the separate truth file; returns the truth."""
+    if not sigma3:
+        raise SpecError(["ctt synth: --sigma3: no value; allowed: one or more confining pressures in Pa"])
+    if not 0.5 <= scale <= 2.0:
+        raise SpecError([f"ctt synth: --scale = {scale:g}: allowed: 0.5 to 2"])
+    seed = base.seed + 1000 if seed is None else seed
+    specs = truth_specs(base, effects, sigma3, seed, scale)
+    series = Series(f"synth-{base.name[:40]}", "ctt synth", {}, "product",
+                    [Member(i + 1, {"sigma3": s}, spec) for i, (s, spec) in enumerate(zip(sigma3, specs))])
+    record_dir = run_series(series, Path(runs_root), workers=workers, quiet=True)
+    record = json.loads((record_dir / "series.json").read_text())
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    rng = np.random.default_rng(rng_seed)
+    files, counts = [], []
+    for s, member in zip(sigma3, record["members"]):
+        if member["state"] != "finished":
+            raise CttError(f"ctt synth: the truth run at sigma3 = {s:g} Pa failed: {member.get('reason')}")
+        run_dir = Path(member["run_dir"])
+        curve = read_curve(run_dir)
+        for name, value in effects.items():
+            if LIBRARY[name].kind == "transform":
+                curve = LIBRARY[name].apply_curve(curve, value, specs[0])
+        curve = sample_curve(curve, every)
+        q_sigma = noise.q_sigma(float(np.max(curve.q)))
+        q = curve.q + correlated_noise(curve.eps_a, q_sigma, noise.corr, rng)
+        v = curve.eps_v + correlated_noise(curve.eps_a, noise.eps_v, noise.corr, rng)  # type: ignore[operator]
+        path = out / f"synth_{int(round(s / 1e3)):03d}kPa.csv"
+        write_measured(path, Curve(curve.eps_a, q, v), s, q_sigma, noise.eps_v,
+                       "ctt synth: hidden-effect test data (the truth is stored apart; ctt diagnose never reads it)")
+        files.append(str(path))
+        plan = json.loads((run_dir / "plan.json").read_text())
+        counts.append(plan.get("n_particles"))
+    truth = {"note": "the truth behind the synthetic measured files; ctt diagnose never reads this file",
+             "effects": effects, "seed": seed, "scale": scale, "particle_counts": counts, "sigma3": list(sigma3),
+             "noise": asdict(noise), "rng_seed": rng_seed, "files": files, "base_name": base.name,
+             "base_seed": base.seed, "truth_spec": spec_to_dict(specs[0]),
+             "run_dirs": [m["run_dir"] for m in record["members"]]}
+    target = truth_path or out / "truth.json"
+    Path(target).write_text(json.dumps(truth, indent=2, default=str) + "\n")
+    return truth

@@ -1,0 +1,478 @@
+"""The whole diagnosis: calibrate the base, rank the candidates, refit, select, extend.
+
+1. Read the measured tests (one per σ3) and check every spec of the first points: bad input
+   stops here, before any solver starts.
+2. One parallel batch: the base spec and one finite-difference point per base parameter, each
+   at every σ3 with K seeds. Their seed groups give the DEM scatter (:mod:`.noise`).
+3. Calibrate the base parameters (:func:`.fit.gauss_newton`).
+4. One probe run per spec candidate (transform candidates need none), ranked by the misfit
+   their signature removes beyond the base directions (:mod:`.ranking`).
+5. Refit the most promising ones jointly with the base parameters, in lockstep; decide with
+   ΔBIC and the left-out σ3 (:mod:`.selection`); try the best pair together; flag look-alikes.
+6. The verdict, the extended spec and the gap numbers (:class:`Diagnosis`).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Optional, Sequence
+
+import numpy as np
+
+from ..errors import CttError, SpecError
+from ..measured import MeasuredData, read_measured, require_sigma3
+from ..spec import Spec
+from .effects import LIBRARY, Effect, default_candidates
+from .fit import FitResult, LocalModel, Problem, finite_differences, gauss_newton, gauss_newton_many
+from .noise import NoiseModel, build_noise, measurement_sigma
+from .observation import Curve, Layout, build_layout, measured_curve
+from .parameters import Parameter, base_parameters
+from .ranking import Score, rank, similar_pairs
+from .runs import Evaluator, Prediction, Theta
+from .selection import BIC_THRESHOLD, FIT_LIMIT, Decision, bic, decide, loo_chi2
+
+FD_STEP_LOG = {"friction": 0.4, "stiffness": 0.7}
+TRUST_LOG = {"friction": 0.6, "stiffness": 0.9}
+EFFECT_TRUST = 0.5  # in prior-range units
+NULL_TOLERANCE = 0.02  # fitted within 2 % of the prior range of the null value: "off"
+AMBIGUOUS_BIC = 2.0  # two accepted effects closer than this in BIC cannot be told apart
+TIMEOUT_FACTOR = 20.0  # later runs may take this many times the slowest run of the first batch
+MIN_TIMEOUT = 60.0
+
+
+@dataclass
+class Options:
+    """How a diagnosis runs."""
+
+    seeds: int = 2
+    iterations: int = 2
+    refit_iterations: int = 3
+    top: int = 2
+    effects: Optional[Sequence[str]] = None  # None: every usable library entry
+    exclude: Sequence[str] = ()
+    include_expensive: bool = False
+    bic_threshold: float = BIC_THRESHOLD
+    fit_limit: float = FIT_LIMIT
+    workers: Optional[int] = None
+    dask: Optional[str] = None
+    timeout: float = 3600.0
+
+
+@dataclass
+class Candidate:
+    """One candidate's path through the diagnosis."""
+
+    effect: Effect
+    score: Optional[Score] = None
+    fit: Optional[FitResult] = None
+    decision: Optional[Decision] = None
+    value: Optional[float] = None
+    stderr: Optional[float] = None
+    status: str = "not ranked"
+    reasons: list[str] = field(default_factory=list)
+    similar_to: list[str] = field(default_factory=list)
+
+
+@dataclass
+class Diagnosis:
+    """Everything a report needs."""
+
+    base: Spec
+    measured: list[MeasuredData]
+    layout: Layout
+    noise: NoiseModel
+    y_meas: np.ndarray
+    parameters: dict[str, Parameter]
+    theta_start: Theta
+    theta_base: Theta
+    theta_final: Theta
+    base_stderr: dict[str, float]
+    predictions: dict[str, Prediction]  # "start", "base", "final"
+    vectors: dict[str, np.ndarray]
+    chi2: dict[str, float]
+    candidates: list[Candidate]
+    skipped: dict[str, str]
+    accepted: list[str]
+    verdict: str
+    message: str
+    confidence: str
+    indistinguishable: list[tuple[str, str, float]]
+    runs: dict[str, Any]
+    final_stderr: dict[str, float] = field(default_factory=dict)
+    pair: Optional[dict[str, Any]] = None
+
+    @property
+    def n_eff(self) -> float:
+        return self.noise.n_eff_total
+
+
+def _vectors(layout: Layout, pred: Prediction) -> tuple[Optional[np.ndarray], Optional[np.ndarray]]:
+    """(mean vector, per-seed matrix K × n) of a prediction; (None, None) if a block has no run."""
+    if not all(pred.curves):
+        return None, None
+    per_block = [np.array([layout.block_vector(b, c) for c in curves]) for b, curves in enumerate(pred.curves)]
+    mean = np.concatenate([np.nanmean(m, axis=0) for m in per_block])
+    k = min(len(m) for m in per_block)
+    seeds = np.concatenate([m[:k] for m in per_block], axis=1) if k >= 1 else None
+    return mean, seeds
+
+
+def rms_gap(layout: Layout, y: np.ndarray, y_meas: np.ndarray, kind: str = "q") -> dict[str, float]:
+    """RMS of model − measured over the curve rows of one kind, per block and overall."""
+    out = {}
+    all_rows = layout.mask(kind=kind)
+    for b, block in enumerate(layout.blocks):
+        m = layout.mask(block=b, kind=kind)
+        if m.any():
+            out[block.label] = float(np.sqrt(np.nanmean((y[m] - y_meas[m]) ** 2)))
+    out["all"] = float(np.sqrt(np.nanmean((y[all_rows] - y_meas[all_rows]) ** 2))) if all_rows.any() else float("nan")
+    return out
+
+
+class _Context:
+    """The state shared by the steps: evaluator, layout, parameters, measured vector."""
+
+    def __init__(self, base: Spec, measured: list[MeasuredData], runs_root: Path, options: Options,
+                 candidates: list[Effect]):
+        self.base = base
+        self.measured = measured
+        self.options = options
+        params = base_parameters(base)
+        self.base_params = [p for p, _ in params]
+        self.start = {p.name: v for p, v in params}
+        self.parameters = {p.name: p for p in self.base_params} | {e.parameter.name: e.parameter for e in candidates}
+        self.effects = {e.name: e for e in candidates}
+        seeds = [base.seed + i for i in range(options.seeds)]
+        self.evaluator = Evaluator(base, [require_sigma3(m) for m in measured], seeds, runs_root,
+                                   {p.name: p for p in self.base_params}, self.effects, workers=options.workers,
+                                   dask=options.dask, timeout=options.timeout)
+        self.layout: Optional[Layout] = None
+        self.y_meas: Optional[np.ndarray] = None
+        self.cache: dict[tuple, Prediction] = {}
+
+    def theta(self, names: Sequence[str], x: np.ndarray, fixed: Optional[Theta] = None) -> Theta:
+        out = dict(fixed or {})
+        out.update({n: self.parameters[n].from_x(float(v)) for n, v in zip(names, x)})
+        return out
+
+    def run(self, thetas: Sequence[Theta], label: str) -> list[Prediction]:
+        return self.evaluator.evaluate(thetas, label)
+
+    def evaluate_fn(self, names: Sequence[str], fixed: Theta, label: str, keep: dict[tuple, Prediction]):
+        """A callable x-list → mean vectors, for the fit module (keeps the predictions)."""
+        def evaluate(xs: Sequence[np.ndarray]) -> list[Optional[np.ndarray]]:
+            thetas = [self.theta(names, x, fixed) for x in xs]
+            out = []
+            for t, pred in zip(thetas, self.run(thetas, label)):
+                keep[_key(t)] = pred
+                out.append(_vectors(self.layout, pred)[0] if pred.ok else None)  # type: ignore[arg-type]
+            return out
+        return evaluate
+
+
+def _key(theta: Theta) -> tuple:
+    return tuple(sorted((k, float(f"{v:.9g}")) for k, v in theta.items()))
+
+
+def read_inputs(measured_paths: Sequence[str | Path]) -> list[MeasuredData]:
+    """Read every measured file and its σ3 (one-line errors); at least one file."""
+    if not measured_paths:
+        raise SpecError(["ctt diagnose: --measured: no file; allowed: one or more measured-data CSV files"])
+    measured = [read_measured(p) for p in measured_paths]
+    for m in measured:
+        require_sigma3(m)
+    return measured
+
+
+def select_candidates(base: Spec, options: Options) -> tuple[list[Effect], dict[str, str]]:
+    """The candidates to test and why the others are left out (unknown names are errors)."""
+    usable, skipped = default_candidates(base, options.include_expensive)
+    names = list(options.effects) if options.effects else None
+    for name in list(names or []) + list(options.exclude):
+        if name not in LIBRARY:
+            raise SpecError([f"ctt diagnose: --effects/--exclude {name!r}: unknown effect; allowed: "
+                             f"{', '.join(LIBRARY)}"])
+    if names is not None:
+        for name in names:
+            if name in skipped and LIBRARY[name].expensive and LIBRARY[name].available(base) is None:
+                skipped.pop(name)
+                usable.append(LIBRARY[name])
+        usable = [e for e in usable if e.name in names]
+        skipped = {k: v for k, v in skipped.items() if k in names} | {
+            e: "not requested" for e in LIBRARY if e not in names and e not in skipped}
+    for name in options.exclude:
+        usable = [e for e in usable if e.name != name]
+        skipped[name] = "excluded (--exclude)"
+    return usable, skipped
+
+
+def diagnose(base: Spec, measured_paths: Sequence[str | Path], runs_root: Path,
+             options: Optional[Options] = None) -> Diagnosis:
+    """Run the whole diagnosis of ``base`` against the measured files."""
+    options = options or Options()
+    t_start = time.perf_counter()
+    measured = read_inputs(measured_paths)
+    if options.seeds < 1:
+        raise SpecError([f"ctt diagnose: --seeds = {options.seeds}: allowed: 1 or more (2 or more to measure "
+                         f"the DEM scatter)"])
+    candidates, skipped = select_candidates(base, options)
+    ctx = _Context(base, measured, Path(runs_root), options, candidates)
+    names = [p.name for p in ctx.base_params]
+    x_start = np.array([ctx.parameters[n].to_x(ctx.start[n]) for n in names])
+    lo = np.array([ctx.parameters[n].x_bounds[0] for n in names])
+    hi = np.array([ctx.parameters[n].x_bounds[1] for n in names])
+    steps = np.array([FD_STEP_LOG.get(n, 0.5) for n in names])
+    # every spec of the first batch and of the probes is validated before any solver starts
+    for t in [ctx.theta(names, x_start)] + [
+            {**ctx.start, e.parameter.name: e.probe} for e in candidates if e.kind == "spec"]:
+        for s in ctx.evaluator.sigma3:
+            for k in ctx.evaluator.seeds:
+                ctx.evaluator.spec(t, s, k)
+
+    # ---- batch 1: base point + finite differences (also the seed-scatter groups)
+    fd_points = [x_start] + [x_start + np.eye(len(names))[i] * steps[i] for i in range(len(names))]
+    fd_thetas = [ctx.theta(names, x) for x in fd_points]
+    first = ctx.run(fd_thetas, "base")
+    if not first[0].ok:
+        raise CttError(f"the base model failed to run: {', '.join(first[0].failed[:3])} (see the run directories "
+                       f"under {runs_root})")
+    model_end = min(float(c.eps_a[-1]) for curves in first[0].curves for c in curves)
+    ctx.evaluator.timeout = min(options.timeout, max(MIN_TIMEOUT, TIMEOUT_FACTOR * _slowest(first)))
+    ctx.layout = layout = build_layout(measured, model_end)
+    ctx.y_meas = y_meas = layout.vector([measured_curve(m) for m in measured])
+    groups = [seeds for p in first if p.ok and (seeds := _vectors(layout, p)[1]) is not None]
+    noise = build_noise(layout, y_meas, measurement_sigma(layout, measured), groups, options.seeds)
+    w = noise.weight
+    ctx.weight = w  # type: ignore[attr-defined]
+    kept: dict[tuple, Prediction] = {}
+    for t, p in zip(fd_thetas, first):
+        kept[_key(t)] = p
+    y_start = _vectors(layout, first[0])[0]
+    J = np.zeros((layout.n, len(names)))
+    for i, p in enumerate(first[1:]):
+        y_i = _vectors(layout, p)[0]
+        if y_i is not None:
+            J[:, i] = np.nan_to_num((y_i - y_start) / steps[i])
+    trust = np.array([TRUST_LOG.get(n, 0.5) for n in names])
+
+    # ---- base calibration
+    evaluate_base = ctx.evaluate_fn(names, {}, "calibrate", kept)
+    base_fit = gauss_newton(evaluate_base, LocalModel(x_start, y_start, J), y_meas, w, lo, hi, trust,
+                            options.iterations)
+    theta_base = ctx.theta(names, base_fit.x)
+    pred_base = kept[_key(theta_base)] if _key(theta_base) in kept else first[0]
+    cov = base_fit.covariance(w, noise.n_eff_total)
+    base_se = {n: _external_se(ctx.parameters[n], base_fit.x[i], cov[i, i]) for i, n in enumerate(names)}
+    r_base = noise.whiten(base_fit.y, y_meas)
+    B = base_fit.model.J * w[:, None]
+
+    # ---- probes and ranking
+    cands = [Candidate(e) for e in candidates]
+    probe_thetas = [{**theta_base, c.effect.parameter.name: c.effect.probe} for c in cands]
+    probes = ctx.run(probe_thetas, "probe") if cands else []
+    directions = {}
+    for c, t, p in zip(cands, probe_thetas, probes):
+        kept[_key(t)] = p
+        param = c.effect.parameter
+        x_null = param.to_x(c.effect.null_value(base))
+        dx = param.to_x(c.effect.probe) - x_null
+        y_p = _vectors(layout, p)[0] if p.ok else None
+        if y_p is None or dx == 0:
+            c.status = "probe run failed" if y_p is None else "probe equals the null value"
+            continue
+        d = np.nan_to_num((y_p - base_fit.y) / dx)
+        c.fit = None
+        c.value = None
+        directions[c.effect.name] = (d * w, min(0.0, x_null) - x_null, max(1.0, x_null) - x_null, d, x_null)
+    scores = rank(r_base, B, {k: v[:3] for k, v in directions.items()})
+    by_name = {c.effect.name: c for c in cands}
+    penalty = math.log(max(noise.n_eff_total, 1.0))
+    for s in scores:
+        by_name[s.name].score = s
+        by_name[s.name].status = "ranked"
+    promising = [s for s in scores if s.reduction > penalty and s.identifiability > 0.05][: options.top]
+    for s in scores:
+        if s not in promising:
+            c = by_name[s.name]
+            c.status = "not refitted"
+            c.reasons.append(f"Δχ² available {s.reduction:.1f} " + (
+                f"≤ ln n_eff = {penalty:.1f}" if s.reduction <= penalty else "but not among the top candidates")
+                + (f"; identifiability {s.identifiability:.2f} (absorbed by the base parameters)"
+                   if s.identifiability <= 0.05 else ""))
+    similar = similar_pairs([s for s in scores if s.reduction > penalty])
+    for a, b, cos in similar:
+        by_name[a].similar_to.append(b)
+        by_name[b].similar_to.append(a)
+
+    # ---- joint refits (lockstep, one batch per iteration)
+    blocks = [layout.mask(block=b) for b in range(len(layout.blocks))]
+    loo_base = loo_chi2(base_fit.model, y_meas, w, blocks, lo, hi)
+    problems, refit_names = [], []
+    for s in promising:
+        c = by_name[s.name]
+        d, x_null = directions[s.name][3], directions[s.name][4]
+        p_names = names + [c.effect.parameter.name]
+        model = LocalModel(np.append(base_fit.x, x_null), base_fit.y, np.column_stack([base_fit.model.J, d]))
+        problems.append((p_names, Problem(model, np.append(lo, min(0.0, x_null)), np.append(hi, max(1.0, x_null)),
+                                          np.append(trust, EFFECT_TRUST))))
+        refit_names.append(s.name)
+    results = _lockstep(ctx, problems, kept, options.refit_iterations, "refit")
+    accepted: list[str] = []
+    for name, (p_names, prob), res in zip(refit_names, problems, results):
+        c = by_name[name]
+        c.fit = res
+        param = c.effect.parameter
+        x_eff = float(res.x[-1])
+        c.value = param.from_x(x_eff)
+        cov_c = res.covariance(w, noise.n_eff_total)
+        c.stderr = _external_se(param, x_eff, cov_c[-1, -1])
+        at_null = abs(x_eff - param.to_x(c.effect.null_value(base))) < NULL_TOLERANCE
+        loo_ext = loo_chi2(res.model, y_meas, w, blocks, prob.lo, prob.hi)
+        c.decision = decide(base_fit.chi2, len(names), res.chi2, len(p_names), noise.n_eff_total, loo_base,
+                            loo_ext, at_null, options.bic_threshold)
+        c.status = "accepted" if c.decision.accepted else "rejected"
+        c.reasons.extend(c.decision.reasons)
+        if c.decision.accepted:
+            accepted.append(name)
+    accepted.sort(key=lambda n: by_name[n].fit.chi2)  # type: ignore[union-attr]
+
+    # ---- look-alikes among the accepted, and the best pair
+    indistinct = [(a, b, cos) for a, b, cos in similar if a in accepted and b in accepted]
+    if len(accepted) >= 2:
+        a, b = accepted[0], accepted[1]
+        bic_a = bic(by_name[a].fit.chi2, len(names) + 1, noise.n_eff_total)  # type: ignore[union-attr]
+        bic_b = bic(by_name[b].fit.chi2, len(names) + 1, noise.n_eff_total)  # type: ignore[union-attr]
+        if abs(bic_a - bic_b) < AMBIGUOUS_BIC and not any({a, b} == {x, y} for x, y, _ in indistinct):
+            indistinct.append((a, b, float("nan")))
+    pair = None
+    theta_final, final_fit, final_names = theta_base, base_fit, list(names)
+    if accepted:
+        best = by_name[accepted[0]]
+        final_fit = best.fit  # type: ignore[assignment]
+        final_names = names + [best.effect.parameter.name]
+        theta_final = ctx.theta(final_names, final_fit.x)  # type: ignore[union-attr]
+        if len(accepted) >= 2 and not indistinct:
+            pair = _try_pair(ctx, names, by_name[accepted[0]], by_name[accepted[1]], lo, hi, trust, w, y_meas,
+                             noise, kept, blocks, options)
+            final_fit = best.fit  # type: ignore[assignment]  # refined by the pair comparison
+            theta_final = ctx.theta(final_names, final_fit.x)  # type: ignore[union-attr]
+            if pair and pair["accepted"]:
+                final_fit, final_names = pair["fit"], pair["names"]
+                theta_final = ctx.theta(final_names, final_fit.x)
+    pred_final = kept.get(_key(theta_final), pred_base)
+    cov_final = final_fit.covariance(w, noise.n_eff_total)  # type: ignore[union-attr]
+    final_se = {n: _external_se(ctx.parameters[n], final_fit.x[i], cov_final[i, i])  # type: ignore[union-attr]
+                for i, n in enumerate(final_names)}
+
+    # ---- verdict
+    chi2_base_per = base_fit.chi2 / noise.n_eff_total
+    chi2_final_per = final_fit.chi2 / noise.n_eff_total  # type: ignore[union-attr]
+    if accepted and indistinct:
+        names_amb = sorted({n for a, b, _ in indistinct for n in (a, b)})
+        verdict, confidence = "ambiguous", "low"
+        message = (f"the data cannot tell apart {' and '.join(names_amb)}: each explains the gap about as well; "
+                   f"no single effect is named")
+    elif accepted:
+        chosen = [n for n in (pair["effects"] if pair and pair["accepted"] else [accepted[0]])]
+        verdict = "effect"
+        confidence = "high" if chi2_final_per <= options.fit_limit else "low"
+        message = (f"missing effect: {' + '.join(LIBRARY[n].title for n in chosen)}"
+                   + ("" if confidence == "high" else
+                      f" (low confidence: χ²/n_eff = {chi2_final_per:.2f} after adding it, above "
+                      f"{options.fit_limit:g}: it explains part of the gap only)"))
+    elif chi2_base_per <= options.fit_limit:
+        verdict, confidence = "none_needed", "high"
+        message = (f"no missing effect is needed: the calibrated base model fits the data within their noise "
+                   f"(χ²/n_eff = {chi2_base_per:.2f})")
+    else:
+        verdict, confidence = "unexplained", "low"
+        message = (f"no candidate effect explains the remaining gap (χ²/n_eff = {chi2_base_per:.2f} after "
+                   f"calibrating the base); the missing physics is not in the library")
+    vectors = {"start": y_start, "base": base_fit.y, "final": final_fit.y}  # type: ignore[union-attr]
+    chi2 = {"start": float(np.sum(noise.whiten(y_start, y_meas) ** 2)), "base": base_fit.chi2,
+            "final": final_fit.chi2}  # type: ignore[union-attr]
+    stats = ctx.evaluator.stats
+    runs = {"started": stats.started, "reused": stats.reused, "failed": stats.failed, "batches": stats.batches,
+            "solver_wall_seconds": stats.wall_seconds, "wall_seconds": time.perf_counter() - t_start,
+            "seeds": ctx.evaluator.seeds, "sigma3": ctx.evaluator.sigma3, "workers": options.workers}
+    return Diagnosis(base, measured, layout, noise, y_meas, ctx.parameters, ctx.start, theta_base, theta_final,
+                     base_se, {"start": first[0], "base": pred_base, "final": pred_final}, vectors, chi2, cands,
+                     skipped, [n for n in (pair["effects"] if pair and pair["accepted"] else accepted[:1])]
+                     if verdict == "effect" else [], verdict, message, confidence, indistinct, runs, final_se,
+                     {k: v for k, v in pair.items() if k != "fit"} if pair else None)
+
+
+def _slowest(predictions: Sequence[Prediction]) -> float:
+    """The longest solver time (s) among the runs of these predictions."""
+    import json as _json
+
+    times = [0.0]
+    for p in predictions:
+        for dirs in p.run_dirs:
+            for d in dirs:
+                try:
+                    status = _json.loads((Path(d) / "status.json").read_text())
+                    times.append(float(status.get("solver_seconds") or 0.0))
+                except (OSError, ValueError):
+                    pass
+    return max(times)
+
+
+def _external_se(param: Parameter, x: float, var: float) -> float:
+    sx = math.sqrt(max(var, 0.0))
+    return param.from_x(x) * sx if param.log else (param.hi - param.lo) * sx
+
+
+def _lockstep(ctx: _Context, problems: list[tuple[list[str], Problem]], kept: dict[tuple, Prediction],
+              iterations: int, label: str) -> list[FitResult]:
+    """Gauss-Newton on several fits with their own parameter sets, one solver batch per iteration."""
+    if not problems:
+        return []
+
+    def evaluate(items: Sequence[tuple[int, np.ndarray]]) -> list[Optional[np.ndarray]]:
+        thetas = [ctx.theta(problems[i][0], x) for i, x in items]
+        out = []
+        for t, pred in zip(thetas, ctx.run(thetas, label)):
+            kept[_key(t)] = pred
+            out.append(_vectors(ctx.layout, pred)[0] if pred.ok else None)  # type: ignore[arg-type]
+        return out
+
+    return gauss_newton_many(evaluate, [p for _, p in problems], ctx.y_meas, _weight(ctx), iterations)
+
+
+def _weight(ctx: _Context) -> np.ndarray:
+    return ctx.weight  # type: ignore[attr-defined]
+
+
+def _try_pair(ctx: _Context, names: list[str], a: Candidate, b: Candidate, lo: np.ndarray, hi: np.ndarray,
+              trust: np.ndarray, w: np.ndarray, y_meas: np.ndarray, noise: NoiseModel,
+              kept: dict[tuple, Prediction], blocks: list[np.ndarray], options: Options) -> Optional[dict[str, Any]]:
+    """Refit the two best accepted effects together, against the best single effect refined for as
+    many more iterations (a fair comparison: the pair must not win by extra optimisation alone)."""
+    fa, fb = a.fit, b.fit
+    if fa is None or fb is None:
+        return None
+    single_names = names + [a.effect.parameter.name]
+    p_names = single_names + [b.effect.parameter.name]
+    lo1, hi1 = np.append(lo, 0.0), np.append(hi, 1.0)
+    trust1 = np.append(trust, EFFECT_TRUST)
+    pair = Problem(LocalModel(np.append(fa.x, fb.x[-1]), fa.y, np.column_stack([fa.model.J, fb.model.J[:, -1]])),
+                   np.append(lo1, 0.0), np.append(hi1, 1.0), np.append(trust1, EFFECT_TRUST))
+    single = Problem(fa.model, lo1, hi1, trust1)
+    res, res_single = _lockstep(ctx, [(p_names, pair), (single_names, single)], kept, options.refit_iterations,
+                                "pair")
+    if res_single.chi2 < fa.chi2:
+        a.fit = res_single
+    ref = a.fit
+    loo_single = loo_chi2(ref.model, y_meas, w, blocks, lo1, hi1)
+    loo_pair = loo_chi2(res.model, y_meas, w, blocks, pair.lo, pair.hi)
+    at_null = abs(float(res.x[-1]) - b.effect.parameter.to_x(b.effect.null_value(ctx.base))) < NULL_TOLERANCE
+    decision = decide(ref.chi2, len(single_names), res.chi2, len(p_names), noise.n_eff_total, loo_single, loo_pair,
+                      at_null, options.bic_threshold)
+    values = {n: ctx.parameters[n].from_x(float(x)) for n, x in zip(p_names, res.x)}
+    return {"effects": [a.effect.name, b.effect.name], "names": p_names, "fit": res, "chi2": res.chi2,
+            "chi2_single": ref.chi2, "values": values, "accepted": decision.accepted,
+            "reasons": list(decision.reasons), "delta_bic": decision.delta_bic}

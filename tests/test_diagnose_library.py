@@ -1,0 +1,132 @@
+"""The candidate-effect library, the transforms, the run specs and synth's file format (no solver)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from orchestrator.diagnose.effects import LIBRARY, PLATEN_KEY, default_candidates, dispersed_psd
+from orchestrator.diagnose.observation import Curve
+from orchestrator.diagnose.parameters import base_parameters, get_path
+from orchestrator.diagnose.runs import Evaluator
+from orchestrator.diagnose.synth import Noise, parse_effects, parse_noise, truth_specs, write_measured
+from orchestrator.diagnose.transforms import apparatus_compliance, membrane_restraint
+from orchestrator.errors import SpecError
+from orchestrator.measured import read_measured
+from orchestrator.packing import particle_count
+from orchestrator.spec import WallContact
+from orchestrator.specio import load_spec, merge, parse_spec, spec_to_dict
+
+from .conftest import SMOKE
+from .diagnose_curves import peaked_curve
+
+REQUIRED = ("rolling_resistance", "platen_friction", "stiffness_ratio", "size_dispersion", "membrane_restraint",
+            "apparatus_compliance", "membrane_boundary")
+
+
+def test_library_has_every_required_entry_as_data():
+    assert set(REQUIRED) <= set(LIBRARY)
+    for e in LIBRARY.values():
+        p = e.parameter
+        assert e.description and e.signature and e.title
+        assert p.lo < p.hi and p.lo <= e.probe <= p.hi
+        assert e.kind in ("spec", "transform")
+        assert (e.transform is not None) == (e.kind == "transform")
+
+
+def test_every_usable_spec_effect_writes_its_key_and_stays_a_valid_spec():
+    base = load_spec(SMOKE)
+    usable, skipped = default_candidates(base)
+    names = {e.name for e in usable}
+    assert "rolling_resistance" in names and "membrane_boundary" in skipped  # YADE-only and expensive
+    assert ("platen_friction" in names) == (PLATEN_KEY in WallContact.model_fields)
+    for e in usable:
+        if e.kind != "spec":
+            continue
+        data = e.apply_spec(spec_to_dict(base), e.probe, base)
+        spec = parse_spec(data, e.name)
+        assert spec_to_dict(spec) != spec_to_dict(base), e.name
+    rolled = parse_spec(LIBRARY["rolling_resistance"].apply_spec(spec_to_dict(base), 0.05, base))
+    assert rolled.contact.rolling_friction == 0.05
+    ratio = parse_spec(LIBRARY["stiffness_ratio"].apply_spec(spec_to_dict(base), 2.0, base))
+    assert ratio.contact.kn / ratio.contact.ks == pytest.approx(2.0)
+
+
+def test_unavailable_entries_say_why():
+    yade = parse_spec(merge(spec_to_dict(load_spec(SMOKE)), {"engine": "yade"}))
+    assert "liggghts" in LIBRARY["rolling_resistance"].available(yade)
+    psd = parse_spec(merge(spec_to_dict(load_spec(SMOKE)), {"particles": {"psd": dispersed_psd(2e-3, 0.2)}}))
+    assert "mono-size" in LIBRARY["size_dispersion"].available(psd)
+    if PLATEN_KEY not in WallContact.model_fields:
+        assert "no contact.wall.platen_friction" in LIBRARY["platen_friction"].available(load_spec(SMOKE))
+
+
+def test_size_dispersion_keeps_the_number_mean_diameter():
+    for spread in (0.1, 0.3):
+        psd = dispersed_psd(2e-3, spread)
+        mean = sum(r["diameter"] * r["fraction"] for r in psd)
+        assert mean == pytest.approx(2e-3) and sum(r["fraction"] for r in psd) == pytest.approx(1.0)
+        assert max(r["diameter"] for r in psd) == pytest.approx(2e-3 * (1 + spread))
+    assert dispersed_psd(2e-3, 0.0) == [{"diameter": 2e-3, "fraction": 1.0}]
+
+
+def test_transforms():
+    curve = peaked_curve(n=51)
+    m = membrane_restraint(curve, 500.0, 0.012)
+    np.testing.assert_allclose(m.q - curve.q, 4 * 500.0 * curve.eps_a / 0.012)
+    np.testing.assert_array_equal(m.eps_v, curve.eps_v)
+    c = apparatus_compliance(curve, 5e-8)
+    assert np.all(np.diff(c.eps_a) > 0)
+    i = len(c.eps_a) // 4
+    j = int(np.argmin(np.abs(curve.q - c.q[i])))
+    assert c.eps_a[i] == pytest.approx(curve.eps_a[j] + 5e-8 * (curve.q[j] - curve.q[0]), rel=1e-6)
+    spiky = Curve(np.array([0.0, 0.01, 0.02, 0.03]), np.array([0.0, 1e6, 0.0, 1e6]), None)
+    assert np.all(np.diff(apparatus_compliance(spiky, 1e-7).eps_a) > 0)  # non-increasing points dropped
+
+
+def test_base_parameters_and_run_specs(tmp_path):
+    base = load_spec(SMOKE)
+    params = dict((p.name, (p, v)) for p, v in base_parameters(base))
+    assert set(params) == {"friction", "stiffness"}
+    stiff = params["stiffness"][0]
+    assert stiff.from_x(stiff.to_x(3.0e5)) == pytest.approx(3.0e5)
+    ev = Evaluator(base, [60e3, 140e3], [7, 8], tmp_path, {n: p for n, (p, _) in params.items()},
+                   {e.name: e for e in LIBRARY.values() if e.available(base) is None})
+    theta = {"friction": 0.45, "stiffness": 2.0e5, "rolling_friction": 0.0}
+    a, b = ev.spec(theta, 60e3, 7), ev.spec(theta, 60e3, 7)
+    assert a.name == b.name and a.name.startswith("dg-smoke-")  # stable names: the cache finds them
+    assert a.contact.friction == 0.45 and a.contact.kn == 2.0e5 and a.contact.ks == 2.0e5
+    assert a.contact.rolling_friction is None  # at its null value the effect is left off
+    other = ev.spec({**theta, "rolling_friction": 0.02}, 140e3, 8)
+    assert other.stages.isotropic.sigma3 == 140e3 and other.seed == 8 and other.contact.rolling_friction == 0.02
+    assert other.name != a.name
+    assert not list(tmp_path.iterdir())  # nothing is run or written by building specs
+
+
+def test_synth_truth_specs_differ_in_seed_and_count():
+    base = load_spec(SMOKE)
+    specs = truth_specs(base, {"rolling_resistance": 0.04}, [60e3, 100e3], seed=base.seed + 1000, scale=1.1)
+    assert [s.stages.isotropic.sigma3 for s in specs] == [60e3, 100e3]
+    assert all(s.seed != base.seed and s.contact.rolling_friction == 0.04 for s in specs)
+    assert particle_count(specs[0]) > 1.2 * particle_count(base)
+
+
+def test_synth_options_and_file_format(tmp_path):
+    assert parse_noise("q=2%,eps_v=1e-4,corr=0.02") == Noise(0.02, True, 1e-4, 0.02)
+    assert parse_noise("q=1500") == Noise(1500.0, False, 1e-4, 0.01)
+    for bad in ("q=-1", "x=1", "eps_v=1%", "corr=abc"):
+        with pytest.raises(SpecError):
+            parse_noise(bad)
+    base = load_spec(SMOKE)
+    with pytest.raises(SpecError, match="prior range"):
+        parse_effects(["rolling_resistance=5"], base)
+    with pytest.raises(SpecError, match="allowed: NAME=VALUE"):
+        parse_effects(["friction_bump=1"], base)
+    curve = peaked_curve(n=11)
+    path = tmp_path / "s.csv"
+    write_measured(path, curve, 80e3, 1.5e3, 2e-4, "test")
+    m = read_measured(path)
+    assert m.confining_pressure == pytest.approx(80e3) and m.sigma3 is None
+    np.testing.assert_allclose(m.q, curve.q, rtol=1e-6, atol=1e-3)
+    np.testing.assert_allclose(m.q_err, 1.5e3) and np.testing.assert_allclose(m.eps_v_err, 2e-4)
+    assert get_path({"a": {"b": 1}}, "a.b") == 1 and get_path({"a": {}}, "a.c") is None

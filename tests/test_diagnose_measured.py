@@ -1,0 +1,68 @@
+"""Measured data for diagnose: σ3 from a comment or a column, uncertainty columns, clear errors;
+and the CLI stops on bad input before any solver starts."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from orchestrator.cli import main
+from orchestrator.measured import MeasuredDataError, read_measured, require_sigma3
+
+from .conftest import SMOKE
+
+
+def _write(tmp_path: Path, text: str, name: str = "m.csv") -> Path:
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def test_sigma3_from_a_comment_and_uncertainty_columns(tmp_path):
+    path = _write(tmp_path, "# loose sand\n# sigma3 = 0.12 MPa, drained\n"
+                            "eps_a [%], q [kPa], eps_v [%], q_err [kPa], eps_v_err [%]\n"
+                            "0, 0, 0, 1.0, 0.01\n1, 50, 0.1, 1.5, 0.02\n2, 70, 0.05, 2.0, 0.02\n")
+    m = read_measured(path)
+    assert m.sigma3 is None and m.sigma3_comment == pytest.approx(120e3)
+    assert require_sigma3(m) == pytest.approx(120e3)
+    np.testing.assert_allclose(m.q_err, [1e3, 1.5e3, 2e3])
+    np.testing.assert_allclose(m.eps_v_err, [1e-4, 2e-4, 2e-4])
+
+
+@pytest.mark.parametrize("text,expected", [
+    ("# sigma3 = 100\neps_a [%], q [kPa]\n0, 0\n1, 5\n", ["line 1", "sigma3 comment", "no unit", "kPa"]),
+    ("# sigma3 = 100 psi\neps_a [%], q [kPa]\n0, 0\n1, 5\n", ["[psi]", "allowed"]),
+    ("# sigma3 = 100 kPa\neps_a [%], q [kPa], sigma3 [kPa]\n0, 0, 150\n1, 5, 150\n", ["disagrees", "within 5 %"]),
+    ("eps_a [%], q [kPa], q_err [kPa]\n0, 0, 1\n1, 5, -1\n", ["line 3, column q_err", "negative uncertainty"]),
+    ("eps_a [%], q [kPa], eps_v_err [%]\n0, 0, 1\n1, 5, 1\n", ["column eps_v_err", "without its column eps_v"]),
+    ("eps_a [%], q [kPa], q_err\n0, 0, 1\n1, 5, 1\n", ["column 3 'q_err'", "no unit in [brackets]"]),
+])
+def test_bad_files_give_one_clear_line(tmp_path, text, expected):
+    path = _write(tmp_path, text)
+    with pytest.raises(MeasuredDataError) as info:
+        read_measured(path)
+    line = info.value.lines[0]
+    assert len(info.value.lines) == 1 and line.startswith(f"{path}: ")
+    for part in expected:
+        assert part in line, (part, line)
+
+
+def test_diagnose_stops_before_any_solver_on_bad_input(tmp_path, capsys):
+    runs = tmp_path / "runs"
+    no_sigma3 = _write(tmp_path, "eps_a [%], q [kPa]\n0, 0\n1, 5\n2, 7\n")
+    code = main(["diagnose", "--spec", str(SMOKE), "--measured", str(no_sigma3), "--out", str(tmp_path / "o"),
+                 "--runs-dir", str(runs)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and "no confining pressure" in err[0] and str(no_sigma3) in err[0]
+    good = _write(tmp_path, "# sigma3 = 100 kPa\neps_a [%], q [kPa]\n0, 0\n1, 5\n2, 7\n", "good.csv")
+    code = main(["diagnose", "--spec", str(SMOKE), "--measured", str(good), "--out", str(tmp_path / "o"),
+                 "--runs-dir", str(runs), "--effects", "no_such_effect"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and "unknown effect" in err[0] and "rolling_resistance" in err[0]
+    code = main(["synth", "--spec", str(SMOKE), "--sigma3", "1e5", "--noise", "q=lots", "--out", str(tmp_path / "s"),
+                 "--runs-dir", str(runs)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and "--noise" in err[0]
+    assert not runs.exists()  # nothing was run
