@@ -1,7 +1,8 @@
 """Cost of the flexible membrane (issue: flexible membrane), measured side by side in one run.
 
 For each engine, configs/smoke_membrane.yaml runs twice: with the membrane, and with the rigid Lamé
-wall in its place (its own ``isotropic_wall``), everything else equal. From the shear stage only
+wall in its place (configs/smoke.yaml's soft Lamé wall, which is also the membrane run's isotropic wall),
+everything else equal. From the shear stage only
 (LIGGGHTS: the "Loop time" of its runs; YADE: the CTT_CLOCK lines at the stage boundaries):
 
 - grain-steps/s (sample grains x shear steps / s) with and without the membrane, and their ratio;
@@ -32,6 +33,7 @@ from orchestrator.plan import make_plan  # noqa: E402
 from orchestrator.specio import load_spec, parse_spec, rebuild, spec_to_dict  # noqa: E402
 
 CONFIG = ROOT / "configs" / "smoke_membrane.yaml"
+SMOKE = ROOT / "configs" / "smoke.yaml"
 SEED = ROOT / "configs" / "seed000_lame.yaml"
 _LOOP = re.compile(r"Loop time of (\S+) on \d+ procs for (\d+) steps")
 _CLOCK = re.compile(r"CTT_CLOCK step (\d+) wall (\S+)")
@@ -48,11 +50,16 @@ def shear_cost(stdout: str, engine: str) -> tuple[float, int]:
     return w1 - w0, s1 - s0
 
 
-def wall_copy(spec):
-    """The same spec with the membrane's isotropic_wall (Lamé) kept through shear."""
+def same_packing_pair(spec):
+    """(membrane spec, wall spec): the membrane run's isotropic wall and the wall run's wall are both
+    configs/smoke.yaml's soft Lamé wall (near-constant confinement), so the two runs are identical
+    up to the installation of the membrane."""
+    lame = spec_to_dict(load_spec(SMOKE))["boundary"]
     data = spec_to_dict(spec)
-    data = dict(data, name=data["name"] + "_wall", boundary=data["boundary"]["isotropic_wall"])
-    return parse_spec(data, "wall copy")
+    data["boundary"]["isotropic_wall"] = lame
+    membrane = parse_spec(data, "membrane copy")
+    wall = parse_spec(dict(data, name=data["name"] + "_wall", boundary=lame), "wall copy")
+    return membrane, wall
 
 
 def main() -> None:
@@ -68,7 +75,7 @@ def main() -> None:
         for engine in ("liggghts", "yade"):
             spec = rebuild(base, {"engine": engine})
             costs, summaries = {}, {}
-            for label, member in (("membrane", spec), ("wall", wall_copy(spec))):
+            for label, member in zip(("membrane", "wall"), same_packing_pair(spec)):
                 run = run_loaded(member, Path(tmp), quiet=True)
                 seconds, steps = shear_cost((run.path / "stdout.txt").read_text(), engine)
                 costs[label] = seconds / steps

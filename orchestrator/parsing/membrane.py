@@ -25,7 +25,7 @@ import pandas as pd
 
 from ..membrane import enclosed_volume, nodal_pressure_forces, radius_profile
 from ..membrane_setup import MEMBRANE_JSON
-from .dumps import read_dump
+from .dumps import iter_snapshots, read_dump
 
 MEMBRANE_DUMP = "membrane.dump"
 MEMBRANE_TABLE = "table_membrane.txt"
@@ -50,7 +50,8 @@ def membrane_positions(run_dir: Path) -> dict[int, np.ndarray]:
     frame = read_dump(Path(run_dir) / MEMBRANE_DUMP)
     out = {}
     for step, group in frame.groupby("step"):
-        group = group.sort_values("id")
+        # a step can be dumped twice (the reference row's write_dump, a bond-break run 0): keep the last
+        group = group.drop_duplicates("id", keep="last").sort_values("id")
         out[int(step)] = group[["x", "y", "z"]].to_numpy()
     return out
 
@@ -145,7 +146,10 @@ def measured_membrane_forces(run_dir: Path, raw: pd.DataFrame) -> pd.DataFrame |
     d, n_around, n_rows = float(record["diameter"]), int(record["n_around"]), int(record["n_rows"])
     triangles = np.asarray(record["triangles"], dtype=int)
     free = np.asarray(record["end"]) == 0
-    contacts = read_dump(Path(run_dir) / "contact_forces.dump")
+    # one frame per step (a step dumped twice, by the reference row's write_dump and the periodic
+    # dump, would count its contacts twice): the last frame of each step
+    frames = {step: frame for step, frame in iter_snapshots(Path(run_dir) / "contact_forces.dump")}
+    contacts = pd.concat([f.assign(step=s) for s, f in frames.items()], ignore_index=True)
     ids1, ids2 = contacts["c_pgs[7]"].to_numpy(), contacts["c_pgs[8]"].to_numpy()
     first_is_membrane = (ids1 > n_grains) & (ids2 <= n_grains)
     second_is_membrane = (ids2 > n_grains) & (ids1 <= n_grains)
