@@ -107,8 +107,12 @@ def test_membrane_bulges_and_transmits_the_cell_pressure(membrane_run):
     last = profile[profile["eps_a"] == profile["eps_a"].max()]
     middle = last.iloc[len(last) // 2]["radius"]
     assert middle > last.iloc[1]["radius"] and middle > last.iloc[-2]["radius"]  # barrel shape
+    # the pressure the free membrane transmits to the grains: within 5 % of sigma3 in LIGGGHTS; YADE's
+    # lattice (shear springs: 1.5 times stiffer in-plane) adds more hoop tension as it bulges (README)
     own = pd.read_csv(membrane_run.path / "membrane.csv")
-    assert own["transmitted_pressure"].mean() == pytest.approx(1.0e5, rel=0.15)
+    engine = json.loads((membrane_run.path / "status.json").read_text())["engine"]
+    tolerance = {"liggghts": 0.05, "yade": 0.15}[engine]
+    assert own["transmitted_pressure"].mean() == pytest.approx(1.0e5, rel=tolerance)
 
 
 @pytest.mark.solver
