@@ -63,7 +63,7 @@ class Effect:
 
 def _ratio_ks(data: SpecDict, ratio: float, base: Spec) -> SpecDict:
     """ks = kn / ratio (kn as already set in ``data``)."""
-    return set_path(data, "contact.ks", float(get_path(data, "contact.kn")) / ratio)
+    return set_path(data, "contact.ks", float(f"{float(get_path(data, 'contact.kn')) / ratio:.9g}"))
 
 
 def dispersed_psd(diameter: float, spread: float) -> list[dict[str, float]]:
@@ -118,7 +118,7 @@ LIBRARY: dict[str, Effect] = {e.name: e for e in [
         "grain shapes and surface roughness.",
         "raises q at large strain (critical state) much more than sliding friction can; hardening towards "
         "the end of the test; more dilation",
-        Parameter("rolling_friction", "contact.rolling_friction", 0.0, 0.1, description="rolling friction μr"),
+        Parameter("rolling_friction", "contact.rolling_friction", 0.0, 0.2, description="rolling friction μr"),
         probe=0.03, engines=("liggghts",),
         null=lambda spec: spec.contact.rolling_friction or 0.0),
     Effect(

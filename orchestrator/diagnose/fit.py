@@ -124,11 +124,13 @@ class Problem:
 
 
 def gauss_newton_many(evaluate: EvaluateIndexed, problems: Sequence[Problem], y_meas: np.ndarray,
-                      weight: np.ndarray, iterations: int) -> list[FitResult]:
+                      weight: np.ndarray, iterations: int,
+                      starts: Optional[Sequence[Sequence[np.ndarray]]] = None) -> list[FitResult]:
     """Trust-region Gauss-Newton on several fits in lockstep (each iteration: one parallel batch).
 
-    Each fit keeps its best evaluated point; a step that does not lower χ² halves the trust
-    region but still teaches the Jacobian (Broyden).
+    ``starts`` (per fit, optional) are extra starting points evaluated together in a first
+    batch; the best point seen becomes the anchor. Each fit keeps its best evaluated point; a
+    step that does not lower χ² halves the trust region but still teaches the Jacobian (Broyden).
     """
     models = [p.model for p in problems]
     trusts = [np.asarray(p.trust, dtype=float).copy() for p in problems]
@@ -136,6 +138,26 @@ def gauss_newton_many(evaluate: EvaluateIndexed, problems: Sequence[Problem], y_
     histories = [[(m.x0.copy(), b[2])] for m, b in zip(models, best)]
     evaluations = [0] * len(problems)
     active = [True] * len(problems)
+
+    def learn(i: int, x_new: np.ndarray, y_new: Optional[np.ndarray]) -> bool:
+        evaluations[i] += 1
+        if y_new is None:
+            return False
+        chi = weighted_chi2(y_new, y_meas, weight)
+        histories[i].append((np.asarray(x_new, dtype=float).copy(), chi))
+        updated = models[i].broyden(x_new, y_new)
+        if chi < best[i][2]:
+            best[i] = (np.asarray(x_new, dtype=float), y_new, chi)
+            models[i] = updated
+            return True
+        models[i] = LocalModel(models[i].x0, models[i].y0, updated.J)  # keep the better anchor, learn the slope
+        return False
+
+    if starts:
+        items = [(i, np.asarray(x, dtype=float)) for i, xs in enumerate(starts) for x in xs]
+        if items:
+            for (i, x), y in zip(items, evaluate(items)):
+                learn(i, x, y)
     for _ in range(iterations):
         steps = {}
         for i, (prob, model) in enumerate(zip(problems, models)):
@@ -150,18 +172,7 @@ def gauss_newton_many(evaluate: EvaluateIndexed, problems: Sequence[Problem], y_
             break
         ys = evaluate(list(steps.items()))
         for (i, x_new), y_new in zip(steps.items(), ys):
-            evaluations[i] += 1
-            if y_new is None:
-                trusts[i] *= 0.5
-                continue
-            chi = weighted_chi2(y_new, y_meas, weight)
-            histories[i].append((x_new.copy(), chi))
-            updated = models[i].broyden(x_new, y_new)
-            if chi < best[i][2]:
-                best[i] = (x_new, y_new, chi)
-                models[i] = updated
-            else:  # keep the better anchor, learn the slope
-                models[i] = LocalModel(models[i].x0, models[i].y0, updated.J)
+            if not learn(i, x_new, y_new):
                 trusts[i] *= 0.5
     return [FitResult(b[0], b[1], b[2], m, h, e) for b, m, h, e in zip(best, models, histories, evaluations)]
 

@@ -73,7 +73,7 @@ def _set_stiffness(data: SpecDict, value: float, base: Spec) -> SpecDict:
     """kn = value, with ks scaled by the same factor (the kn/ks ratio is kept)."""
     factor = value / float(base.contact.kn)  # type: ignore[arg-type]
     data = set_path(data, "contact.kn", float(value))
-    return set_path(data, "contact.ks", float(base.contact.ks) * factor)  # type: ignore[arg-type]
+    return set_path(data, "contact.ks", float(f"{float(base.contact.ks) * factor:.9g}"))  # type: ignore[arg-type]
 
 
 def base_parameters(base: Spec, friction_range: tuple[float, float] = (0.05, 2.0),

@@ -46,6 +46,11 @@ class Prediction:
     def ok(self) -> bool:
         return not self.failed and all(self.curves)
 
+    def merged(self, other: "Prediction") -> "Prediction":
+        """The same point with the runs of another set of seeds added."""
+        return Prediction(self.theta, [a + b for a, b in zip(self.curves, other.curves)],
+                          [a + b for a, b in zip(self.run_dirs, other.run_dirs)], self.failed + other.failed)
+
 
 @dataclass
 class RunStats:
@@ -120,10 +125,13 @@ class Evaluator:
         return parse_spec(data, f"diagnose point {theta} (sigma3 = {sigma3:g} Pa, seed {seed})")
 
     # ------------------------------------------------------------------ running
-    def evaluate(self, thetas: Sequence[Theta], label: str = "batch") -> list[Prediction]:
-        """Run every point (one parallel series for all missing runs) and read their curves."""
+    def evaluate(self, thetas: Sequence[Theta], label: str = "batch",
+                 seeds: Optional[Sequence[int]] = None) -> list[Prediction]:
+        """Run every point (one parallel series for all missing runs) and read their curves
+        (``seeds`` overrides the evaluator's packing seeds)."""
         start = time.perf_counter()
-        plan: list[list[list[Spec]]] = [[[self.spec(t, s, k) for k in self.seeds] for s in self.sigma3] for t in thetas]
+        seeds = list(seeds) if seeds is not None else self.seeds
+        plan: list[list[list[Spec]]] = [[[self.spec(t, s, k) for k in seeds] for s in self.sigma3] for t in thetas]
         todo: dict[str, Spec] = {}
         for per_point in plan:
             for per_block in per_point:

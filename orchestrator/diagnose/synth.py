@@ -2,8 +2,8 @@
 
 The truth is the given spec with library effects switched on (``--effect NAME=VALUE``), run
 with a different packing seed (default: the spec's seed + 1000) and a different particle
-count (the sample's diameter and height scaled by ``--scale``, default 1.1, at the same
-porosity: about 1.33 times the grains) at every σ3. Each run's shear curve (transform effects
+count (the sample's diameter and height scaled by ``--scale``, default 1.26, at the same
+porosity: twice the grains, so the truth is less noisy than one model run) at every σ3. Each run's shear curve (transform effects
 applied) is sampled every ``every``-th output row, and Gaussian noise correlated along the
 strain (exp(−|Δεa|/corr)) is added to q and εv. The files are in the measured-data format
 (:mod:`orchestrator.measured`) with ``# sigma3 = ... kPa`` and the stated uncertainty in
@@ -132,7 +132,7 @@ def write_measured(path: Path, curve: Curve, sigma3: float, q_err: float, v_err:
 
 
 def synth(base: Spec, effects: dict[str, float], sigma3: Sequence[float], out: Path, runs_root: Path,
-          noise: Noise = Noise(), seed: Optional[int] = None, scale: float = 1.1, every: int = 2,
+          noise: Noise = Noise(), seed: Optional[int] = None, scale: float = 1.26, every: int = 2,
           rng_seed: int = 0, workers: Optional[int] = None, truth_path: Optional[Path] = None) -> dict:
     """Run the truth, write one measured file per σ3 and the separate truth file; returns the truth."""
     if not sigma3:

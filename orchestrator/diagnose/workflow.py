@@ -26,7 +26,7 @@ from ..errors import CttError, SpecError
 from ..measured import MeasuredData, read_measured, require_sigma3
 from ..spec import Spec
 from .effects import LIBRARY, Effect, default_candidates
-from .fit import FitResult, LocalModel, Problem, finite_differences, gauss_newton, gauss_newton_many
+from .fit import FitResult, LocalModel, Problem, gauss_newton, gauss_newton_many, solve_step, weighted_chi2
 from .noise import NoiseModel, build_noise, measurement_sigma
 from .observation import Curve, Layout, build_layout, measured_curve
 from .parameters import Parameter, base_parameters
@@ -50,6 +50,8 @@ class Options:
     seeds: int = 2
     iterations: int = 2
     refit_iterations: int = 3
+    pairs: bool = False  # also refit the two best accepted effects together
+    confirm_seeds: int = 2  # fresh seeds added to the final points before deciding
     top: int = 2
     effects: Optional[Sequence[str]] = None  # None: every usable library entry
     exclude: Sequence[str] = ()
@@ -244,7 +246,8 @@ def diagnose(base: Spec, measured_paths: Sequence[str | Path], runs_root: Path,
     ctx.layout = layout = build_layout(measured, model_end)
     ctx.y_meas = y_meas = layout.vector([measured_curve(m) for m in measured])
     groups = [seeds for p in first if p.ok and (seeds := _vectors(layout, p)[1]) is not None]
-    noise = build_noise(layout, y_meas, measurement_sigma(layout, measured), groups, options.seeds)
+    sigma_meas = measurement_sigma(layout, measured)
+    noise = build_noise(layout, y_meas, sigma_meas, groups, options.seeds)
     w = noise.weight
     ctx.weight = w  # type: ignore[attr-defined]
     kept: dict[tuple, Prediction] = {}
@@ -310,16 +313,45 @@ def diagnose(base: Spec, measured_paths: Sequence[str | Path], runs_root: Path,
     # ---- joint refits (lockstep, one batch per iteration)
     blocks = [layout.mask(block=b) for b in range(len(layout.blocks))]
     loo_base = loo_chi2(base_fit.model, y_meas, w, blocks, lo, hi)
-    problems, refit_names = [], []
+    problems, refit_names, starts = [], [], []
     for s in promising:
         c = by_name[s.name]
         d, x_null = directions[s.name][3], directions[s.name][4]
         p_names = names + [c.effect.parameter.name]
         model = LocalModel(np.append(base_fit.x, x_null), base_fit.y, np.column_stack([base_fit.model.J, d]))
-        problems.append((p_names, Problem(model, np.append(lo, min(0.0, x_null)), np.append(hi, max(1.0, x_null)),
-                                          np.append(trust, EFFECT_TRUST))))
+        prob = Problem(model, np.append(lo, min(0.0, x_null)), np.append(hi, max(1.0, x_null)),
+                       np.append(trust, EFFECT_TRUST))
+        problems.append((p_names, prob))
         refit_names.append(s.name)
-    results = _lockstep(ctx, problems, kept, options.refit_iterations, "refit")
+        # two starts: the step from the calibrated base, and one from the base as given (the base
+        # calibration may have bent the base parameters to mimic the effect)
+        from_given = LocalModel(np.append(x_start, x_null), y_start, np.column_stack([J, d]))
+        starts.append([solve_step(model, y_meas, w, prob.lo, prob.hi, prob.trust),
+                       solve_step(from_given, y_meas, w, prob.lo, prob.hi, 2 * prob.trust)])
+    results = _lockstep(ctx, problems, kept, options.refit_iterations, "refit", starts)
+
+    # ---- confirmation on fresh seeds: the decisions and the gaps do not reuse the selection's luck
+    if options.confirm_seeds > 0:
+        fresh_seeds = [base.seed + options.seeds + i for i in range(options.confirm_seeds)]
+        thetas = [theta_base] + [ctx.theta(pn, r.x) for (pn, _), r in zip(problems, results)]
+        fresh = ctx.evaluator.evaluate(thetas, "confirm", fresh_seeds)
+        noise = build_noise(layout, y_meas, sigma_meas, groups, options.seeds + len(fresh_seeds))
+        w = noise.weight
+        ctx.weight = w  # type: ignore[attr-defined]
+        confirmed = []
+        for t, f, fit in zip(thetas, fresh, [base_fit] + results):
+            old = kept.get(_key(t))
+            merged = old.merged(f) if old is not None and f.ok else old
+            y_c = _vectors(layout, merged)[0] if merged is not None and merged.ok else None
+            if y_c is None:
+                confirmed.append(fit)
+                continue
+            kept[_key(t)] = merged
+            confirmed.append(FitResult(fit.x, y_c, weighted_chi2(y_c, y_meas, w), LocalModel(fit.x, y_c, fit.model.J),
+                                       fit.history, fit.evaluations))
+        base_fit, results = confirmed[0], confirmed[1:]
+        pred_base = kept.get(_key(theta_base), pred_base)
+        loo_base = loo_chi2(base_fit.model, y_meas, w, blocks, lo, hi)
     accepted: list[str] = []
     for name, (p_names, prob), res in zip(refit_names, problems, results):
         c = by_name[name]
@@ -354,7 +386,7 @@ def diagnose(base: Spec, measured_paths: Sequence[str | Path], runs_root: Path,
         final_fit = best.fit  # type: ignore[assignment]
         final_names = names + [best.effect.parameter.name]
         theta_final = ctx.theta(final_names, final_fit.x)  # type: ignore[union-attr]
-        if len(accepted) >= 2 and not indistinct:
+        if options.pairs and len(accepted) >= 2 and not indistinct:
             pair = _try_pair(ctx, names, by_name[accepted[0]], by_name[accepted[1]], lo, hi, trust, w, y_meas,
                              noise, kept, blocks, options)
             final_fit = best.fit  # type: ignore[assignment]  # refined by the pair comparison
@@ -397,7 +429,8 @@ def diagnose(base: Spec, measured_paths: Sequence[str | Path], runs_root: Path,
     stats = ctx.evaluator.stats
     runs = {"started": stats.started, "reused": stats.reused, "failed": stats.failed, "batches": stats.batches,
             "solver_wall_seconds": stats.wall_seconds, "wall_seconds": time.perf_counter() - t_start,
-            "seeds": ctx.evaluator.seeds, "sigma3": ctx.evaluator.sigma3, "workers": options.workers}
+            "seeds": ctx.evaluator.seeds, "confirm_seeds": [base.seed + options.seeds + i for i in range(options.confirm_seeds)],
+            "sigma3": ctx.evaluator.sigma3, "workers": options.workers}
     return Diagnosis(base, measured, layout, noise, y_meas, ctx.parameters, ctx.start, theta_base, theta_final,
                      base_se, {"start": first[0], "base": pred_base, "final": pred_final}, vectors, chi2, cands,
                      skipped, [n for n in (pair["effects"] if pair and pair["accepted"] else accepted[:1])]
@@ -427,7 +460,7 @@ def _external_se(param: Parameter, x: float, var: float) -> float:
 
 
 def _lockstep(ctx: _Context, problems: list[tuple[list[str], Problem]], kept: dict[tuple, Prediction],
-              iterations: int, label: str) -> list[FitResult]:
+              iterations: int, label: str, starts: Optional[list[list[np.ndarray]]] = None) -> list[FitResult]:
     """Gauss-Newton on several fits with their own parameter sets, one solver batch per iteration."""
     if not problems:
         return []
@@ -440,7 +473,7 @@ def _lockstep(ctx: _Context, problems: list[tuple[list[str], Problem]], kept: di
             out.append(_vectors(ctx.layout, pred)[0] if pred.ok else None)  # type: ignore[arg-type]
         return out
 
-    return gauss_newton_many(evaluate, [p for _, p in problems], ctx.y_meas, _weight(ctx), iterations)
+    return gauss_newton_many(evaluate, [p for _, p in problems], ctx.y_meas, _weight(ctx), iterations, starts)
 
 
 def _weight(ctx: _Context) -> np.ndarray:
