@@ -126,3 +126,24 @@ def test_left_out_sigma3_prefers_the_model_that_generalises():
     loo_e = loo_chi2(ext, y_meas, weight, blocks, np.array([-10.0, 0.0]), np.array([10.0, 10.0]))
     assert loo_e < 0.05 * loo_b
     assert loo_chi2(base, y_meas, weight, blocks[:1], np.array([-10.0]), np.array([10.0])) is None
+
+
+def test_an_improvement_within_the_dem_noise_is_not_accepted():
+    clear = decide(100.0, 2, 80.0, 3, 50.0, loo_base=80.0, loo_ext=60.0, at_null=False)
+    noisy = decide(100.0, 2, 80.0, 3, 50.0, loo_base=80.0, loo_ext=60.0, at_null=False, noise_sd=6.0)
+    assert clear.accepted and not noisy.accepted and "DEM noise" in noisy.reasons[0]
+
+
+def test_chi2_noise_variance_matches_simulation():
+    from orchestrator.diagnose.noise import NoiseModel, chi2_noise_var
+
+    rng = np.random.default_rng(11)
+    n, k = 80, 4
+    sigma_seed = np.full(n, 2.0)
+    weight = np.full(n, 0.5)
+    noise = NoiseModel(np.full(n, 2.0), np.zeros(n), sigma_seed, k, weight, {}, {}, n)
+    b = rng.normal(size=n)  # the model's true whitened bias
+    s = weight * sigma_seed / np.sqrt(k)
+    samples = [float(np.sum((b + s * rng.normal(size=n)) ** 2)) for _ in range(4000)]
+    predicted = chi2_noise_var(noise, b, k)
+    assert np.var(samples) == pytest.approx(predicted, rel=0.15)

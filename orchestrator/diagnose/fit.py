@@ -115,12 +115,43 @@ def finite_differences(evaluate: EvaluateMany, x0: np.ndarray, steps: np.ndarray
 
 @dataclass
 class Problem:
-    """One fit: its local model, bounds and trust region (internal coordinates)."""
+    """One fit: its local model, bounds, trust region and kernel scale (internal coordinates).
+
+    ``support`` holds points already evaluated elsewhere (x, y) that inform this fit (for a
+    candidate refit: the base runs, with the effect at its null value, and the probe run).
+    """
 
     model: LocalModel
     lo: np.ndarray
     hi: np.ndarray
     trust: np.ndarray
+    support: list[tuple[np.ndarray, np.ndarray]] = field(default_factory=list)
+
+
+RIDGE = 0.5  # weight of the prior Jacobian, in units of one evaluated point one kernel scale away
+
+
+def regression_model(points: Sequence[tuple[np.ndarray, np.ndarray]], center: np.ndarray, scale: np.ndarray,
+                     prior: np.ndarray) -> LocalModel:
+    """A local linear model fitted to evaluated points by kernel-weighted least squares.
+
+    Weights exp(−½ |(x − center)/scale|²); a ridge term pulls J towards ``prior`` in directions the
+    points do not span. The intercept averages the DEM noise of the nearby evaluations, so it
+    is a smoother estimate of y(center) than any single evaluation.
+    """
+    X = np.array([np.asarray(x, dtype=float) for x, _ in points])
+    Y = np.nan_to_num(np.array([np.asarray(y, dtype=float) for _, y in points]))
+    dX = X - center
+    k = np.exp(-0.5 * np.sum((dX / scale) ** 2, axis=1))
+    sw = np.sqrt(k)[:, None]
+    D = np.column_stack([np.ones(len(X)), dX]) * sw
+    T = Y * sw
+    p = len(center)
+    ridge_rows = np.zeros((p, p + 1))
+    ridge_rows[:, 1:] = np.diag(np.sqrt(RIDGE) * scale)
+    ridge_targets = (np.sqrt(RIDGE) * scale)[:, None] * np.asarray(prior, dtype=float).T
+    coef, *_ = np.linalg.lstsq(np.vstack([D, ridge_rows]), np.vstack([T, ridge_targets]), rcond=None)
+    return LocalModel(np.asarray(center, dtype=float), coef[0], coef[1:].T)
 
 
 def gauss_newton_many(evaluate: EvaluateIndexed, problems: Sequence[Problem], y_meas: np.ndarray,
@@ -128,43 +159,60 @@ def gauss_newton_many(evaluate: EvaluateIndexed, problems: Sequence[Problem], y_
                       starts: Optional[Sequence[Sequence[np.ndarray]]] = None) -> list[FitResult]:
     """Trust-region Gauss-Newton on several fits in lockstep (each iteration: one parallel batch).
 
-    ``starts`` (per fit, optional) are extra starting points evaluated together in a first
-    batch; the best point seen becomes the anchor. Each fit keeps its best evaluated point; a
-    step that does not lower χ² halves the trust region but still teaches the Jacobian (Broyden).
+    The local model of each fit is refitted after every batch to all its points (support,
+    starts, steps) by :func:`regression_model`, centred on the point whose *smoothed* χ² is
+    lowest: single DEM evaluations are too noisy to pick the best point or a slope from.
+    ``starts`` (per fit) are extra starting points evaluated in a first batch. A step that
+    does not lower the smoothed χ² halves the trust region.
     """
     models = [p.model for p in problems]
     trusts = [np.asarray(p.trust, dtype=float).copy() for p in problems]
-    best = [(m.x0, m.y0, weighted_chi2(m.y0, y_meas, weight)) for m in models]
-    histories = [[(m.x0.copy(), b[2])] for m, b in zip(models, best)]
+    scales = [np.asarray(p.trust, dtype=float) for p in problems]
+    priors = [p.model.J.copy() for p in problems]
+    points: list[list[tuple[np.ndarray, np.ndarray]]] = [
+        [(np.asarray(x, dtype=float), np.asarray(y, dtype=float)) for x, y in p.support] +
+        [(p.model.x0.copy(), p.model.y0.copy())] for p in problems]
+    raw = [[(p.model.x0.copy(), p.model.y0.copy())] for p in problems]  # evaluated with this fit's parameters
+    best_chi = [weighted_chi2(m.y0, y_meas, weight) for m in models]
+    histories = [[(m.x0.copy(), best_chi[i])] for i, m in enumerate(models)]
     evaluations = [0] * len(problems)
     active = [True] * len(problems)
 
-    def learn(i: int, x_new: np.ndarray, y_new: Optional[np.ndarray]) -> bool:
+    def refresh(i: int) -> bool:
+        """Re-centre fit i on its best smoothed point; True when the best point changed."""
+        old = models[i].x0.copy()
+        scored = []
+        for x, _ in raw[i]:
+            local = regression_model(points[i], x, scales[i], priors[i])
+            scored.append((weighted_chi2(local.y0, y_meas, weight), x, local))
+        chi, x, local = min(scored, key=lambda t: t[0])
+        models[i] = local
+        best_chi[i] = chi
+        return not np.allclose(x, old)
+
+    def learn(i: int, x_new: np.ndarray, y_new: Optional[np.ndarray]) -> None:
         evaluations[i] += 1
         if y_new is None:
-            return False
-        chi = weighted_chi2(y_new, y_meas, weight)
-        histories[i].append((np.asarray(x_new, dtype=float).copy(), chi))
-        updated = models[i].broyden(x_new, y_new)
-        if chi < best[i][2]:
-            best[i] = (np.asarray(x_new, dtype=float), y_new, chi)
-            models[i] = updated
-            return True
-        models[i] = LocalModel(models[i].x0, models[i].y0, updated.J)  # keep the better anchor, learn the slope
-        return False
+            return
+        x_new = np.asarray(x_new, dtype=float)
+        points[i].append((x_new, y_new))
+        raw[i].append((x_new, y_new))
+        histories[i].append((x_new.copy(), weighted_chi2(y_new, y_meas, weight)))
 
     if starts:
         items = [(i, np.asarray(x, dtype=float)) for i, xs in enumerate(starts) for x in xs]
         if items:
             for (i, x), y in zip(items, evaluate(items)):
                 learn(i, x, y)
+            for i in range(len(problems)):
+                refresh(i)
     for _ in range(iterations):
         steps = {}
         for i, (prob, model) in enumerate(zip(problems, models)):
             if not active[i]:
                 continue
             x_new = solve_step(model, y_meas, weight, prob.lo, prob.hi, trusts[i])
-            if np.allclose(x_new, model.x0, atol=1e-6):
+            if np.allclose(x_new, model.x0, atol=1e-3):
                 active[i] = False
                 continue
             steps[i] = x_new
@@ -172,9 +220,16 @@ def gauss_newton_many(evaluate: EvaluateIndexed, problems: Sequence[Problem], y_
             break
         ys = evaluate(list(steps.items()))
         for (i, x_new), y_new in zip(steps.items(), ys):
-            if not learn(i, x_new, y_new):
+            before = best_chi[i]
+            learn(i, x_new, y_new)
+            refresh(i)
+            if y_new is None or best_chi[i] >= before - 1e-9:
                 trusts[i] *= 0.5
-    return [FitResult(b[0], b[1], b[2], m, h, e) for b, m, h, e in zip(best, models, histories, evaluations)]
+    out = []
+    for i, m in enumerate(models):
+        y_raw = next((y for x, y in raw[i] if np.allclose(x, m.x0)), m.y0)
+        out.append(FitResult(m.x0, y_raw, best_chi[i], m, histories[i], evaluations[i]))
+    return out
 
 
 def gauss_newton(evaluate: EvaluateMany, model: LocalModel, y_meas: np.ndarray, weight: np.ndarray,

@@ -60,6 +60,16 @@ class NoiseModel:
         return np.where(np.isfinite(r), r, 0.0)
 
 
+def chi2_noise_var(noise: "NoiseModel", r: np.ndarray, n_seeds: int) -> float:
+    """Variance of χ² caused by the DEM noise of a model mean over ``n_seeds`` seeds.
+
+    With whitened residual r_i = b_i + e_i and e_i ~ N(0, s_i²), s_i = weight_i σ_seed,i / √K:
+    Var(Σ r_i²) ≈ Σ 4 r_i² s_i² + 2 s_i⁴ (the observed r standing in for b).
+    """
+    s2 = (noise.weight * noise.sigma_seed) ** 2 / max(1, n_seeds)
+    return float(np.sum(4 * r**2 * s2 + 2 * s2**2))
+
+
 def chi2(r: np.ndarray) -> float:
     return float(np.dot(r, r))
 

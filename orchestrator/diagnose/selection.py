@@ -2,7 +2,9 @@
 
 BIC = χ² + k ln n_eff (χ² of the noise-weighted residuals, k fitted parameters, n_eff the
 effective number of independent observations, :mod:`.noise`). An effect is accepted when
-(1) ΔBIC = BIC_extended − BIC_base ≤ −threshold (default 6: strong evidence),
+(1) ΔBIC = BIC_extended − BIC_base ≤ −(threshold + 2 sd), threshold 6 (strong evidence) and sd
+the standard deviation of Δχ² that the DEM noise of the two model predictions alone causes
+(:func:`.noise.chi2_noise_var`): the improvement must stand out of the evaluation noise,
 (2) it predicts a confining pressure left out of the fit better than the base model does:
 for each σ3 in turn, both models are refitted on the others (on their local linear models)
 and the χ² of the left-out σ3 is summed (with a single σ3 this test is not available), and
@@ -55,12 +57,14 @@ class Decision:
 
 def decide(chi2_base: float, k_base: int, chi2_ext: float, k_ext: int, n_eff: float,
            loo_base: Optional[float], loo_ext: Optional[float], at_null: bool,
-           threshold: float = BIC_THRESHOLD) -> Decision:
+           threshold: float = BIC_THRESHOLD, noise_sd: float = 0.0) -> Decision:
     """Apply the three acceptance rules; the reasons say which passed or failed."""
     d = bic(chi2_ext, k_ext, n_eff) - bic(chi2_base, k_base, n_eff)
     reasons = []
-    ok_bic = d <= -threshold
-    reasons.append(f"ΔBIC = {d:+.1f} ({'≤' if ok_bic else '>'} −{threshold:g})")
+    need = threshold + 2 * noise_sd
+    ok_bic = d <= -need
+    reasons.append(f"ΔBIC = {d:+.1f} ({'≤' if ok_bic else '>'} −{need:.1f}"
+                   + (f" = −({threshold:g} + 2 × {noise_sd:.1f} DEM noise)" if noise_sd > 0 else "") + ")")
     ok_loo = True
     if loo_base is not None and loo_ext is not None:
         ok_loo = loo_ext < loo_base

@@ -27,7 +27,7 @@ from ..measured import MeasuredData, read_measured, require_sigma3
 from ..spec import Spec
 from .effects import LIBRARY, Effect, default_candidates
 from .fit import FitResult, LocalModel, Problem, gauss_newton, gauss_newton_many, solve_step, weighted_chi2
-from .noise import NoiseModel, build_noise, measurement_sigma
+from .noise import NoiseModel, build_noise, chi2_noise_var, measurement_sigma
 from .observation import Curve, Layout, build_layout, measured_curve
 from .parameters import Parameter, base_parameters
 from .ranking import Score, rank, similar_pairs
@@ -263,8 +263,10 @@ def diagnose(base: Spec, measured_paths: Sequence[str | Path], runs_root: Path,
 
     # ---- base calibration
     evaluate_base = ctx.evaluate_fn(names, {}, "calibrate", kept)
-    base_fit = gauss_newton(evaluate_base, LocalModel(x_start, y_start, J), y_meas, w, lo, hi, trust,
-                            options.iterations)
+    fd_support = [(x, y) for x, p in zip(fd_points[1:], first[1:]) if (y := _vectors(layout, p)[0]) is not None]
+    base_fit = gauss_newton_many(lambda items: evaluate_base([x for _, x in items]),
+                                 [Problem(LocalModel(x_start, y_start, J), lo, hi, trust, fd_support)], y_meas, w,
+                                 options.iterations)[0]
     theta_base = ctx.theta(names, base_fit.x)
     pred_base = kept[_key(theta_base)] if _key(theta_base) in kept else first[0]
     cov = base_fit.covariance(w, noise.n_eff_total)
@@ -275,8 +277,17 @@ def diagnose(base: Spec, measured_paths: Sequence[str | Path], runs_root: Path,
     # ---- probes and ranking
     cands = [Candidate(e) for e in candidates]
     probe_thetas = [{**theta_base, c.effect.parameter.name: c.effect.probe} for c in cands]
-    probes = ctx.run(probe_thetas, "probe") if cands else []
-    directions = {}
+    given_thetas = [{**ctx.start, c.effect.parameter.name: c.effect.probe} for c in cands]
+    # one batch: the probes at the calibrated base (ranking) and at the base as given (second start)
+    all_probes = ctx.run(probe_thetas + given_thetas, "probe") if cands else []
+    probes, given_probes = all_probes[: len(cands)], all_probes[len(cands):]
+    directions, given_directions = {}, {}
+    for c, t, p in zip(cands, given_thetas, given_probes):
+        kept[_key(t)] = p
+        y_g = _vectors(layout, p)[0] if p.ok else None
+        dx = c.effect.parameter.to_x(c.effect.probe) - c.effect.parameter.to_x(c.effect.null_value(base))
+        if y_g is not None and dx != 0:
+            given_directions[c.effect.name] = np.nan_to_num((y_g - y_start) / dx)
     for c, t, p in zip(cands, probe_thetas, probes):
         kept[_key(t)] = p
         param = c.effect.parameter
@@ -325,7 +336,13 @@ def diagnose(base: Spec, measured_paths: Sequence[str | Path], runs_root: Path,
         refit_names.append(s.name)
         # two starts: the step from the calibrated base, and one from the base as given (the base
         # calibration may have bent the base parameters to mimic the effect)
-        from_given = LocalModel(np.append(x_start, x_null), y_start, np.column_stack([J, d]))
+        support = [(np.append(x, x_null), y) for x, y in _points(ctx, kept, names)]
+        x_probe = c.effect.parameter.to_x(c.effect.probe)
+        support.append((np.append(base_fit.x, x_probe), base_fit.y + d * (x_probe - x_null)))
+        d_given = given_directions.get(s.name, d)
+        support.append((np.append(x_start, x_probe), y_start + d_given * (x_probe - x_null)))
+        prob.support.extend(support)
+        from_given = LocalModel(np.append(x_start, x_null), y_start, np.column_stack([J, d_given]))
         starts.append([solve_step(model, y_meas, w, prob.lo, prob.hi, prob.trust),
                        solve_step(from_given, y_meas, w, prob.lo, prob.hi, 2 * prob.trust)])
     results = _lockstep(ctx, problems, kept, options.refit_iterations, "refit", starts)
@@ -363,8 +380,11 @@ def diagnose(base: Spec, measured_paths: Sequence[str | Path], runs_root: Path,
         c.stderr = _external_se(param, x_eff, cov_c[-1, -1])
         at_null = abs(x_eff - param.to_x(c.effect.null_value(base))) < NULL_TOLERANCE
         loo_ext = loo_chi2(res.model, y_meas, w, blocks, prob.lo, prob.hi)
+        k_model = options.seeds + options.confirm_seeds
+        sd = math.sqrt(chi2_noise_var(noise, noise.whiten(base_fit.y, y_meas), k_model)
+                       + chi2_noise_var(noise, noise.whiten(res.y, y_meas), k_model))
         c.decision = decide(base_fit.chi2, len(names), res.chi2, len(p_names), noise.n_eff_total, loo_base,
-                            loo_ext, at_null, options.bic_threshold)
+                            loo_ext, at_null, options.bic_threshold, sd)
         c.status = "accepted" if c.decision.accepted else "rejected"
         c.reasons.extend(c.decision.reasons)
         if c.decision.accepted:
@@ -436,6 +456,18 @@ def diagnose(base: Spec, measured_paths: Sequence[str | Path], runs_root: Path,
                      skipped, [n for n in (pair["effects"] if pair and pair["accepted"] else accepted[:1])]
                      if verdict == "effect" else [], verdict, message, confidence, indistinct, runs, final_se,
                      {k: v for k, v in pair.items() if k != "fit"} if pair else None)
+
+
+def _points(ctx: "_Context", kept: dict[tuple, Prediction], names: list[str]) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Every evaluated point that sets exactly these parameters, as (x, mean vector)."""
+    out = []
+    for pred in kept.values():
+        if set(pred.theta) != set(names) or not pred.ok:
+            continue
+        y = _vectors(ctx.layout, pred)[0]  # type: ignore[arg-type]
+        if y is not None:
+            out.append((np.array([ctx.parameters[n].to_x(pred.theta[n]) for n in names]), y))
+    return out
 
 
 def _slowest(predictions: Sequence[Prediction]) -> float:

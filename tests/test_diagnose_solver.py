@@ -1,0 +1,75 @@
+"""ctt synth + ctt diagnose on tiny real LIGGGHTS samples: a hidden effect is named and the gap
+shrinks; data without a hidden effect need none. Both cases share one runs root (the base runs
+are cached), two confining pressures each."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import time
+
+import pytest
+
+from orchestrator.cli import main
+from orchestrator.specio import load_spec
+
+from .conftest import SMOKE, needs_liggghts
+
+pytestmark = [pytest.mark.solver, needs_liggghts]
+
+SIGMA3 = ["60e3", "140e3"]
+
+
+@pytest.fixture(scope="module")
+def runs_root(tmp_path_factory):
+    return tmp_path_factory.mktemp("diagnose_runs")
+
+
+def _synth_and_diagnose(tmp_path, runs_root, effect):
+    data, truth_dir = tmp_path / "data", tmp_path / "truth"
+    truth_dir.mkdir()
+    args = ["synth", "--spec", str(SMOKE), "--sigma3", *SIGMA3, "--noise", "q=1%,eps_v=1e-4,corr=0.01",
+            "--out", str(data), "--truth", str(truth_dir / "truth.json"), "--runs-dir", str(runs_root),
+            "--workers", "2"]
+    if effect:
+        args += ["--effect", effect]
+    assert main(args) == 0
+    truth = json.loads((truth_dir / "truth.json").read_text())
+    base = load_spec(SMOKE)
+    assert truth["seed"] != base.seed and truth["particle_counts"][0] > 1.5 * 389  # another packing, more grains
+    shutil.rmtree(truth_dir)  # diagnose never reads the truth
+    files = sorted(str(p) for p in data.glob("*.csv"))
+    assert len(files) == 2
+    start = time.perf_counter()
+    out = tmp_path / "out"
+    assert main(["diagnose", "--spec", str(SMOKE), "--measured", *files, "--out", str(out),
+                 "--runs-dir", str(runs_root), "--workers", "2"]) == 0
+    record = json.loads((out / "diagnosis.json").read_text())
+    print(f"\n{effect or 'no effect'}: {record['verdict']}: {record['message']}; runs {record['runs']['started']} "
+          f"started / {record['runs']['reused']} reused, {time.perf_counter() - start:.0f} s; "
+          f"q gap shrink {record['gaps']['q_gap_shrink_vs_calibrated']:.2f}")
+    assert (out / "report.html").is_file() and (out / "calibrated.yaml").is_file()
+    return out, record
+
+
+def test_hidden_rolling_resistance_is_named_and_the_gap_shrinks(tmp_path, runs_root):
+    out, record = _synth_and_diagnose(tmp_path, runs_root, "rolling_resistance=0.08")
+    assert record["verdict"] == "effect" and record["named_effects"] == ["rolling_resistance"]
+    gaps = record["gaps"]["rms_q"]
+    assert gaps["final"]["all"] <= 0.5 * gaps["base"]["all"]  # the q gap of the calibrated base halves at least
+    extended = load_spec(out / "extended.yaml")
+    assert extended.contact.rolling_friction and extended.contact.rolling_friction > 0
+    rolling = next(c for c in record["candidates"] if c["effect"] == "rolling_resistance")
+    assert rolling["status"] == "accepted" and rolling["delta_bic"] <= -6
+    assert rolling["loo_extended"] < rolling["loo_base"]
+    html = (out / "report.html").read_text()
+    assert "rolling resistance" in html and "curves_synth_060kPa.png" in html
+    assert record["runs"]["started"] > 0 and record["runs"]["wall_seconds"] < 600
+
+
+def test_no_hidden_effect_needs_none(tmp_path, runs_root):
+    out, record = _synth_and_diagnose(tmp_path, runs_root, None)
+    assert record["verdict"] == "none_needed" and record["named_effects"] == []
+    assert not (out / "extended.yaml").exists()
+    assert all(c["status"] != "accepted" for c in record["candidates"])
+    assert record["runs"]["reused"] > 0  # the base runs of the first case were reused
