@@ -34,3 +34,9 @@ test-fast: python
 bench: setup
 	$(PYTHON) bench/bench_liggghts.py
 	$(PYTHON) bench/bench_yade.py
+
+# ctt diagnose: the full hidden-effect matrix (every usable library effect at two strengths, null
+# cases, effects left out of the library) on the smoke sample; prints named against true effects.
+.PHONY: validate-diagnose
+validate-diagnose: setup
+	$(PYTHON) -m orchestrator.diagnose.validate --out runs/validate-diagnose

@@ -4,7 +4,7 @@
    stops here, before any solver starts.
 2. One parallel batch: the base spec and one finite-difference point per base parameter, each
    at every σ3 with K seeds. Their seed groups give the DEM scatter (:mod:`.noise`).
-3. Calibrate the base parameters (:func:`.fit.gauss_newton`).
+3. Calibrate the base parameters (:func:`.fit.gauss_newton_many`, kernel-regression local models).
 4. One probe run per spec candidate (transform candidates need none), ranked by the misfit
    their signature removes beyond the base directions (:mod:`.ranking`).
 5. Refit the most promising ones jointly with the base parameters, in lockstep; decide with
@@ -26,9 +26,9 @@ from ..errors import CttError, SpecError
 from ..measured import MeasuredData, read_measured, require_sigma3
 from ..spec import Spec
 from .effects import LIBRARY, Effect, default_candidates
-from .fit import FitResult, LocalModel, Problem, gauss_newton, gauss_newton_many, solve_step, weighted_chi2
+from .fit import FitResult, LocalModel, Problem, gauss_newton_many, solve_step, weighted_chi2
 from .noise import NoiseModel, build_noise, chi2_noise_var, measurement_sigma
-from .observation import Curve, Layout, build_layout, measured_curve
+from .observation import Layout, build_layout, measured_curve
 from .parameters import Parameter, base_parameters
 from .ranking import Score, rank, similar_pairs
 from .runs import Evaluator, Prediction, Theta

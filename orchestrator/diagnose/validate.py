@@ -1,0 +1,157 @@
+"""``make validate-diagnose``: the full matrix of hidden effects, named against true.
+
+Every usable library effect is hidden at two strengths in synthetic data (:mod:`.synth`, another
+packing seed, twice the grains, correlated noise), plus null cases (no effect, two truth
+seeds) and "not in the library" cases (an effect hidden and removed from the candidates).
+Each case runs ``diagnose`` on the tiny smoke sample; all cases share one runs root, so the
+base runs are computed once. Prints (and writes to ``OUT/matrix.md`` and ``matrix.csv``) the
+table of named against true effects, the q gaps, solver runs and wall times.
+
+    python -m orchestrator.diagnose.validate [--out DIR] [--sigma3 60e3 140e3] [--quick]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Optional
+
+import pandas as pd
+
+from ..specio import load_spec
+from .effects import LIBRARY
+from .report import write_report
+from .synth import Noise, synth
+from .workflow import Options, diagnose
+
+STRENGTHS = {
+    "rolling_resistance": (0.03, 0.08),
+    "platen_friction": (0.1, 0.3),
+    "stiffness_ratio": (2.0, 3.5),
+    "size_dispersion": (0.15, 0.35),
+    "membrane_restraint": (400.0, 1200.0),
+    "apparatus_compliance": (3e-8, 8e-8),
+}
+
+
+@dataclass
+class Case:
+    """One row of the matrix."""
+
+    label: str
+    effects: dict[str, float]
+    exclude: list[str] = field(default_factory=list)
+    seed_offset: int = 1000
+
+    @property
+    def kind(self) -> str:
+        if not self.effects:
+            return "null"
+        return "not in library" if self.exclude else "hidden"
+
+
+def cases(base_spec, quick: bool = False) -> list[Case]:
+    """The matrix for this base spec (effects it cannot use are left out and listed)."""
+    out = [Case("null-a", {}), Case("null-b", {}, seed_offset=2000)]
+    for name, strengths in STRENGTHS.items():
+        if LIBRARY[name].available(base_spec) is not None:
+            continue
+        for level, value in zip(("weak", "strong"), strengths):
+            if quick and level == "weak":
+                continue
+            out.append(Case(f"{name}-{level}", {name: value}))
+    out.append(Case("rolling-not-in-library", {"rolling_resistance": 0.08}, exclude=["rolling_resistance"]))
+    out.append(Case("membrane-not-in-library", {"membrane_restraint": 1200.0}, exclude=["membrane_restraint"]))
+    return out
+
+
+def outcome(case: Case, record: dict) -> str:
+    """correct / wrong / missed / no confident claim, from the case's point of view."""
+    named = set(record["named_effects"])
+    confident = record["verdict"] == "effect" and record["confidence"] == "high"
+    if case.kind == "null":
+        return "correct" if record["verdict"] in ("none_needed",) else ("false alarm" if confident else "no confident claim")
+    if case.kind == "not in library":
+        return "correct (no confident claim)" if not confident else "wrong claim"
+    if named == set(case.effects):
+        return "correct"
+    if record["verdict"] == "ambiguous" and set(case.effects) <= {n for pair in record["indistinguishable"]
+                                                                   for n in pair[:2]}:
+        return "ambiguous (flagged)"
+    if not named:
+        return "missed"
+    return "wrong"
+
+
+def run_matrix(spec_path: Path, out: Path, sigma3: list[float], quick: bool = False,
+               only: Optional[list[str]] = None, workers: Optional[int] = None) -> pd.DataFrame:
+    base = load_spec(spec_path)
+    runs = out / "runs"
+    rows = []
+    for case in cases(base, quick):
+        if only and case.label not in only:
+            continue
+        start = time.perf_counter()
+        data = out / case.label / "data"
+        truth = synth(base, case.effects, sigma3, data, runs, Noise(), seed=base.seed + case.seed_offset,
+                      workers=workers, truth_path=out / case.label / "truth.json")
+        t_synth = time.perf_counter() - start
+        result = diagnose(base, truth["files"], runs, Options(exclude=case.exclude, workers=workers))
+        record = write_report(result, out / case.label / "diagnosis")
+        gaps = record["gaps"]["rms_q"]
+        rows.append({
+            "case": case.label, "kind": case.kind,
+            "true": ", ".join(f"{k}={v:g}" for k, v in case.effects.items()) or "none",
+            "excluded": ", ".join(case.exclude), "named": ", ".join(record["named_effects"]) or "none",
+            "verdict": record["verdict"], "confidence": record["confidence"], "outcome": outcome(case, record),
+            "rms_q_base_kPa": gaps["base"]["all"] / 1e3, "rms_q_final_kPa": gaps["final"]["all"] / 1e3,
+            "q_gap_shrink": record["gaps"]["q_gap_shrink_vs_calibrated"] if record["verdict"] == "effect" else 0.0,
+            "runs_started": record["runs"]["started"], "runs_reused": record["runs"]["reused"],
+            "diagnose_s": record["runs"]["wall_seconds"], "synth_s": t_synth,
+        })
+        frame = pd.DataFrame(rows)
+        frame.to_csv(out / "matrix.csv", index=False)
+        (out / "matrix.md").write_text(frame.to_markdown(index=False, floatfmt=".3g") + "\n"
+                                       if _has_tabulate() else frame.to_string(index=False) + "\n")
+        print(f"{case.label}: true {rows[-1]['true']} -> named {rows[-1]['named']} ({record['verdict']}, "
+              f"{record['confidence']}): {rows[-1]['outcome']}; q gap {rows[-1]['rms_q_base_kPa']:.1f} -> "
+              f"{rows[-1]['rms_q_final_kPa']:.1f} kPa; {rows[-1]['runs_started']} runs, "
+              f"{rows[-1]['diagnose_s']:.0f} s", flush=True)
+    return pd.DataFrame(rows)
+
+
+def _has_tabulate() -> bool:
+    try:
+        import tabulate  # noqa: F401
+        return True
+    except ImportError:
+        return False
+
+
+def main(argv: Optional[list[str]] = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m orchestrator.diagnose.validate", description=__doc__.split("\n")[0])
+    parser.add_argument("--spec", default="configs/smoke.yaml")
+    parser.add_argument("--out", default="runs/validate-diagnose")
+    parser.add_argument("--sigma3", type=float, nargs="+", default=[60e3, 140e3])
+    parser.add_argument("--quick", action="store_true", help="strong strengths only")
+    parser.add_argument("--only", nargs="+", default=None, help="only these case labels")
+    parser.add_argument("--workers", type=int, default=None)
+    args = parser.parse_args(argv)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    start = time.perf_counter()
+    table = run_matrix(Path(args.spec), out, args.sigma3, args.quick, args.only, args.workers)
+    cols = ["case", "true", "excluded", "named", "verdict", "confidence", "outcome", "rms_q_base_kPa",
+            "rms_q_final_kPa", "runs_started", "diagnose_s"]
+    print()
+    print(table[cols].to_string(index=False, float_format=lambda v: f"{v:.3g}"))
+    ok = table["outcome"].str.startswith(("correct", "ambiguous")).sum()
+    print(f"\n{ok} of {len(table)} cases correct or flagged; total {time.perf_counter() - start:.0f} s; "
+          f"table in {out / 'matrix.md'}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
