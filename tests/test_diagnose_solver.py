@@ -1,6 +1,6 @@
 """ctt synth + ctt diagnose on tiny real LIGGGHTS samples: a hidden effect is named and the gap
 shrinks; data without a hidden effect need none. Both cases share one runs root (the base runs
-are cached), two confining pressures each."""
+are cached), three confining pressures each."""
 
 from __future__ import annotations
 
@@ -17,7 +17,7 @@ from .conftest import SMOKE, needs_liggghts
 
 pytestmark = [pytest.mark.solver, needs_liggghts]
 
-SIGMA3 = ["60e3", "140e3"]
+SIGMA3 = ["60e3", "100e3", "140e3"]
 
 
 @pytest.fixture(scope="module")
@@ -39,7 +39,7 @@ def _synth_and_diagnose(tmp_path, runs_root, effect):
     assert truth["seed"] != base.seed and truth["particle_counts"][0] > 1.5 * 389  # another packing, more grains
     shutil.rmtree(truth_dir)  # diagnose never reads the truth
     files = sorted(str(p) for p in data.glob("*.csv"))
-    assert len(files) == 2
+    assert len(files) == len(SIGMA3)
     start = time.perf_counter()
     out = tmp_path / "out"
     assert main(["diagnose", "--spec", str(SMOKE), "--measured", *files, "--out", str(out),

@@ -2,7 +2,7 @@
 
 BIC = χ² + k ln n_eff (χ² of the noise-weighted residuals, k fitted parameters, n_eff the
 effective number of independent observations, :mod:`.noise`). An effect is accepted when
-(1) ΔBIC = BIC_extended − BIC_base ≤ −(threshold + 2 sd), threshold 6 (strong evidence) and sd
+(1) ΔBIC = BIC_extended − BIC_base ≤ −(threshold + 3 sd), threshold 6 (strong evidence) and sd
 the standard deviation of Δχ² that the DEM noise of the two model predictions alone causes
 (:func:`.noise.chi2_noise_var`): the improvement must stand out of the evaluation noise,
 (2) it predicts a confining pressure left out of the fit better than the base model does:
@@ -24,6 +24,7 @@ import numpy as np
 from .fit import LocalModel, solve_step, weighted_chi2
 
 BIC_THRESHOLD = 6.0
+NOISE_SIGMAS = 3.0  # the improvement must exceed this many sd of its own DEM noise
 FIT_LIMIT = 2.0
 
 
@@ -61,10 +62,10 @@ def decide(chi2_base: float, k_base: int, chi2_ext: float, k_ext: int, n_eff: fl
     """Apply the three acceptance rules; the reasons say which passed or failed."""
     d = bic(chi2_ext, k_ext, n_eff) - bic(chi2_base, k_base, n_eff)
     reasons = []
-    need = threshold + 2 * noise_sd
+    need = threshold + NOISE_SIGMAS * noise_sd
     ok_bic = d <= -need
     reasons.append(f"ΔBIC = {d:+.1f} ({'≤' if ok_bic else '>'} −{need:.1f}"
-                   + (f" = −({threshold:g} + 2 × {noise_sd:.1f} DEM noise)" if noise_sd > 0 else "") + ")")
+                   + (f" = −({threshold:g} + {NOISE_SIGMAS:g} × {noise_sd:.1f} DEM noise)" if noise_sd > 0 else "") + ")")
     ok_loo = True
     if loo_base is not None and loo_ext is not None:
         ok_loo = loo_ext < loo_base

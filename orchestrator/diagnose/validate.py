@@ -7,7 +7,7 @@ Each case runs ``diagnose`` on the tiny smoke sample; all cases share one runs r
 base runs are computed once. Prints (and writes to ``OUT/matrix.md`` and ``matrix.csv``) the
 table of named against true effects, the q gaps, solver runs and wall times.
 
-    python -m orchestrator.diagnose.validate [--out DIR] [--sigma3 60e3 140e3] [--quick]
+    python -m orchestrator.diagnose.validate [--out DIR] [--sigma3 60e3 100e3 140e3] [--quick]
 """
 
 from __future__ import annotations
@@ -134,7 +134,7 @@ def main(argv: Optional[list[str]] = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m orchestrator.diagnose.validate", description=__doc__.split("\n")[0])
     parser.add_argument("--spec", default="configs/smoke.yaml")
     parser.add_argument("--out", default="runs/validate-diagnose")
-    parser.add_argument("--sigma3", type=float, nargs="+", default=[60e3, 140e3])
+    parser.add_argument("--sigma3", type=float, nargs="+", default=[60e3, 100e3, 140e3])
     parser.add_argument("--quick", action="store_true", help="strong strengths only")
     parser.add_argument("--only", nargs="+", default=None, help="only these case labels")
     parser.add_argument("--workers", type=int, default=None)

@@ -38,7 +38,7 @@ FD_STEP_LOG = {"friction": 0.4, "stiffness": 0.7}
 TRUST_LOG = {"friction": 0.6, "stiffness": 0.9}
 EFFECT_TRUST = 0.5  # in prior-range units
 NULL_TOLERANCE = 0.02  # fitted within 2 % of the prior range of the null value: "off"
-AMBIGUOUS_BIC = 2.0  # two accepted effects closer than this in BIC cannot be told apart
+AMBIGUOUS_BIC = 2.0  # two accepted effects closer in BIC than this plus 1 sd of DEM noise: not told apart
 TIMEOUT_FACTOR = 20.0  # later runs may take this many times the slowest run of the first batch
 MIN_TIMEOUT = 60.0
 
@@ -392,13 +392,19 @@ def diagnose(base: Spec, measured_paths: Sequence[str | Path], runs_root: Path,
     accepted.sort(key=lambda n: by_name[n].fit.chi2)  # type: ignore[union-attr]
 
     # ---- look-alikes among the accepted, and the best pair
-    indistinct = [(a, b, cos) for a, b, cos in similar if a in accepted and b in accepted]
+    # look-alike signatures (|cos| ≥ 0.9) are reported; accepted effects count as indistinguishable
+    # when their refits end closer in BIC than 2 plus one sd of the DEM noise
+    cosines = {frozenset((a, b)): cos for a, b, cos in similar}
+    indistinct: list[tuple[str, str, float]] = []
     if len(accepted) >= 2:
         a, b = accepted[0], accepted[1]
         bic_a = bic(by_name[a].fit.chi2, len(names) + 1, noise.n_eff_total)  # type: ignore[union-attr]
         bic_b = bic(by_name[b].fit.chi2, len(names) + 1, noise.n_eff_total)  # type: ignore[union-attr]
-        if abs(bic_a - bic_b) < AMBIGUOUS_BIC and not any({a, b} == {x, y} for x, y, _ in indistinct):
-            indistinct.append((a, b, float("nan")))
+        k_model = options.seeds + options.confirm_seeds
+        sd_ab = math.sqrt(sum(chi2_noise_var(noise, noise.whiten(by_name[n].fit.y, y_meas), k_model)  # type: ignore[union-attr]
+                              for n in (a, b)))
+        if abs(bic_a - bic_b) < AMBIGUOUS_BIC + sd_ab:
+            indistinct.append((a, b, cosines.get(frozenset((a, b)), float("nan"))))
     pair = None
     theta_final, final_fit, final_names = theta_base, base_fit, list(names)
     if accepted:

@@ -1,0 +1,118 @@
+"""The whole diagnosis (calibration, probes, ranking, refits, confirmation, decision, report) on an
+analytic stand-in for the DEM: fast, solver-free, with known truth. The stand-in reads the very
+specs the workflow builds (so the parameter and effect mappings are exercised), and adds
+seed-dependent correlated noise like a small packing."""
+
+from __future__ import annotations
+
+import json
+import zlib
+
+import numpy as np
+import pytest
+
+import orchestrator.diagnose.workflow as workflow
+from orchestrator.diagnose.noise import correlated_noise
+from orchestrator.diagnose.observation import Curve
+from orchestrator.diagnose.report import write_report
+from orchestrator.diagnose.runs import Evaluator, Prediction
+from orchestrator.diagnose.synth import write_measured
+from orchestrator.spec import Spec
+from orchestrator.specio import load_spec, spec_hash
+
+from .conftest import SMOKE
+
+EPS = np.linspace(0.0, 0.1, 51)
+
+
+def analytic_curve(spec: Spec, noise: float = 1.0) -> Curve:
+    """A triaxial-like response: friction raises the peak and dilation (saturating), kn and
+    ks/kn the modulus, rolling resistance mostly the large-strain strength."""
+    c = spec.contact
+    s3 = spec.stages.isotropic.sigma3
+    mu, mur = c.friction, c.rolling_friction or 0.0
+    e_mod = 15e6 * (c.kn / 1e5) ** 0.5 * (c.ks / c.kn) ** 0.4 * (s3 / 1e5) ** 0.5
+    q_peak = s3 * (0.6 + 1.4 * mu / (0.3 + mu))
+    q_res = s3 * (0.6 + 0.4 * mu / (0.3 + mu) + 1.2 * mur / (0.05 + mur))
+    q = np.tanh(e_mod * EPS / q_peak) * (q_res + (q_peak - q_res) * np.exp(-EPS / 0.04))
+    dil = 0.1 + 0.3 * mu / (0.3 + mu) + 0.1 * mur / (0.05 + mur)
+    eps_v = 0.4 * EPS * np.exp(-EPS / 0.01) - dil * EPS
+    rng = np.random.default_rng(zlib.crc32(spec_hash(spec).encode()))  # chaotic: every spec its own noise
+    q = q + noise * correlated_noise(EPS, 0.08 * s3, 0.01, rng)
+    eps_v = eps_v + noise * correlated_noise(EPS, 1e-3, 0.01, rng)
+    return Curve(EPS.copy(), q, eps_v)
+
+
+class AnalyticEvaluator(Evaluator):
+    """The Evaluator with the solver replaced by :func:`analytic_curve` (no run directories)."""
+
+    def evaluate(self, thetas, label="batch", seeds=None):
+        seeds = list(seeds) if seeds is not None else self.seeds
+        out = []
+        for theta in thetas:
+            curves = []
+            for s3 in self.sigma3:
+                block = []
+                for k in seeds:
+                    curve = analytic_curve(self.spec(theta, s3, k))
+                    for effect in self.effects.values():
+                        name = effect.parameter.name
+                        if effect.kind == "transform" and name in theta:
+                            curve = effect.apply_curve(curve, theta[name], self.base)
+                    block.append(curve)
+                    self.stats.started += 1
+                curves.append(block)
+            out.append(Prediction(dict(theta), curves, [[] for _ in curves]))
+        self.stats.batches += 1
+        return out
+
+
+def _measured(tmp_path, base: Spec, rolling: float) -> list[str]:
+    files = []
+    for s3 in (60e3, 100e3, 140e3):
+        truth = base.model_copy(update={"seed": 999, "contact": base.contact.model_copy(
+            update={"rolling_friction": rolling or None}),
+            "stages": base.stages.model_copy(update={"isotropic": base.stages.isotropic.model_copy(
+                update={"sigma3": s3})})})
+        curve = analytic_curve(truth, noise=0.7)
+        path = tmp_path / f"m{int(s3 / 1e3)}.csv"
+        write_measured(path, curve, s3, 0.005 * s3, 1e-4, "analytic truth")
+        files.append(str(path))
+    return files
+
+
+@pytest.fixture
+def analytic(monkeypatch):
+    monkeypatch.setattr(workflow, "Evaluator", AnalyticEvaluator)
+    monkeypatch.setattr(workflow, "_slowest", lambda predictions: 1.0)
+
+
+def test_hidden_rolling_is_named_and_the_gap_shrinks(tmp_path, analytic):
+    base = load_spec(SMOKE)
+    result = workflow.diagnose(base, _measured(tmp_path, base, 0.08), tmp_path / "runs")
+    assert result.verdict == "effect" and result.accepted == ["rolling_resistance"], result.message
+    assert result.theta_final["rolling_friction"] > 0.02
+    record = write_report(result, tmp_path / "out")
+    assert record["gaps"]["q_gap_shrink_vs_calibrated"] > 0.5
+    assert (tmp_path / "out" / "extended.yaml").is_file()
+    assert load_spec(tmp_path / "out" / "extended.yaml").contact.rolling_friction > 0.02
+    saved = json.loads((tmp_path / "out" / "diagnosis.json").read_text())
+    assert saved["named_effects"] == ["rolling_resistance"] and saved["runs"]["started"] == result.runs["started"]
+    ranked = [c for c in result.candidates if c.score is not None]
+    assert max(ranked, key=lambda c: c.score.reduction).effect.name == "rolling_resistance"
+
+
+def test_no_hidden_effect_needs_none(tmp_path, analytic):
+    base = load_spec(SMOKE)
+    result = workflow.diagnose(base, _measured(tmp_path, base, 0.0), tmp_path / "runs")
+    assert result.verdict == "none_needed" and result.accepted == [], result.message
+    write_report(result, tmp_path / "out")
+    assert not (tmp_path / "out" / "extended.yaml").exists()
+
+
+def test_an_effect_missing_from_the_library_is_not_claimed(tmp_path, analytic):
+    base = load_spec(SMOKE)
+    result = workflow.diagnose(base, _measured(tmp_path, base, 0.08), tmp_path / "runs",
+                               workflow.Options(exclude=["rolling_resistance"]))
+    assert "rolling_resistance" not in result.accepted
+    assert not (result.verdict == "effect" and result.confidence == "high"), result.message
