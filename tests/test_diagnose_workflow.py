@@ -98,8 +98,9 @@ def test_hidden_rolling_is_named_and_the_gap_shrinks(tmp_path, analytic):
     assert load_spec(tmp_path / "out" / "extended.yaml").contact.rolling_friction > 0.02
     saved = json.loads((tmp_path / "out" / "diagnosis.json").read_text())
     assert saved["named_effects"] == ["rolling_resistance"] and saved["runs"]["started"] == result.runs["started"]
-    ranked = [c for c in result.candidates if c.score is not None]
-    assert max(ranked, key=lambda c: c.score.reduction).effect.name == "rolling_resistance"
+    by_name = {c.effect.name: c for c in result.candidates}
+    assert by_name["rolling_resistance"].status == "accepted"
+    assert by_name["size_dispersion"].status != "accepted" and by_name["stiffness_ratio"].status != "accepted"
 
 
 def test_no_hidden_effect_needs_none(tmp_path, analytic):
