@@ -1,15 +1,18 @@
-"""The whole diagnosis: calibrate the base, rank the candidates, refit, select, extend.
+"""The whole diagnosis: calibrate the base, rank the candidates, refit, confirm, select, extend.
 
 1. Read the measured tests (one per σ3) and check every spec of the first points: bad input
    stops here, before any solver starts.
 2. One parallel batch: the base spec and one finite-difference point per base parameter, each
    at every σ3 with K seeds. Their seed groups give the DEM scatter (:mod:`.noise`).
 3. Calibrate the base parameters (:func:`.fit.gauss_newton_many`, kernel-regression local models).
-4. One probe run per spec candidate (transform candidates need none), ranked by the misfit
-   their signature removes beyond the base directions (:mod:`.ranking`).
-5. Refit the most promising ones jointly with the base parameters, in lockstep; decide with
-   ΔBIC and the left-out σ3 (:mod:`.selection`); try the best pair together; flag look-alikes.
-6. The verdict, the extended spec and the gap numbers (:class:`Diagnosis`).
+4. One probe run per spec candidate at the calibrated base and at the base as given (transform
+   candidates need none); rank by the misfit their signature removes beyond the base
+   directions (:mod:`.ranking`).
+5. Refit the most promising ones jointly with the base parameters, in lockstep, from two starts.
+6. Confirm the calibrated base and every refit on fresh seeds; decide with ΔBIC beyond the DEM
+   noise and the left-out σ3 (:mod:`.selection`); flag effects the data cannot tell apart;
+   optionally try the best pair together (``Options.pairs``).
+7. The verdict, the extended spec and the gap numbers (:class:`Diagnosis`).
 """
 
 from __future__ import annotations
