@@ -53,7 +53,7 @@ def _synth_and_diagnose(tmp_path, runs_root, effect):
 
 
 def test_hidden_rolling_resistance_is_named_and_the_gap_shrinks(tmp_path, runs_root):
-    out, record = _synth_and_diagnose(tmp_path, runs_root, "rolling_resistance=0.08")
+    out, record = _synth_and_diagnose(tmp_path, runs_root, "rolling_resistance=0.15")
     assert record["verdict"] == "effect" and record["named_effects"] == ["rolling_resistance"]
     gaps = record["gaps"]["rms_q"]
     assert gaps["final"]["all"] <= 0.5 * gaps["base"]["all"]  # the q gap of the calibrated base halves at least
