@@ -9,8 +9,10 @@ the standard deviation of Δχ² that the DEM noise of the two model predictions
 for each σ3 in turn, both models are refitted on the others (on their local linear models)
 and the χ² of the left-out σ3 is summed (with a single σ3 this test is not available), and
 (3) its fitted value is not at its null value. An accepted effect leaves a χ² per effective
-observation; above ``fit_limit`` it is named with low confidence (it explains part of the gap
-only).
+observation; above :func:`fit_limit` = 1 + 2 sqrt(2/n_eff) (the 2-sigma upper end of χ²/n_eff for
+a model that fits within the noise) it is named with low confidence: it explains part of the
+gap only, or stands in for something else. The same limit tells "no effect needed" from
+"unexplained" for the calibrated base.
 """
 
 from __future__ import annotations
@@ -25,7 +27,12 @@ from .fit import LocalModel, solve_step, weighted_chi2
 
 BIC_THRESHOLD = 6.0
 NOISE_SIGMAS = 3.0  # the improvement must exceed this many sd of its own DEM noise
-FIT_LIMIT = 2.0
+FIT_LIMIT: Optional[float] = None  # None: fit_limit(n_eff)
+
+
+def fit_limit(n_eff: float) -> float:
+    """Largest χ²/n_eff that still counts as a fit within the noise (about 2 sigma of χ²)."""
+    return 1.0 + 2.0 * math.sqrt(2.0 / max(n_eff, 1.0))
 
 
 def bic(chi2: float, k: int, n_eff: float) -> float:

@@ -35,7 +35,7 @@ from .observation import Layout, build_layout, measured_curve
 from .parameters import Parameter, base_parameters
 from .ranking import Score, rank, similar_pairs
 from .runs import Evaluator, Prediction, Theta
-from .selection import BIC_THRESHOLD, FIT_LIMIT, Decision, bic, decide, loo_chi2
+from .selection import BIC_THRESHOLD, FIT_LIMIT, Decision, bic, decide, fit_limit, loo_chi2
 
 FD_STEP_LOG = {"friction": 0.4, "stiffness": 0.7}
 TRUST_LOG = {"friction": 0.6, "stiffness": 0.9}
@@ -60,7 +60,7 @@ class Options:
     exclude: Sequence[str] = ()
     include_expensive: bool = False
     bic_threshold: float = BIC_THRESHOLD
-    fit_limit: float = FIT_LIMIT
+    fit_limit: Optional[float] = FIT_LIMIT  # None: 1 + 2 sqrt(2/n_eff)
     workers: Optional[int] = None
     dask: Optional[str] = None
     timeout: float = 3600.0
@@ -429,6 +429,7 @@ def diagnose(base: Spec, measured_paths: Sequence[str | Path], runs_root: Path,
                 for i, n in enumerate(final_names)}
 
     # ---- verdict
+    limit = options.fit_limit if options.fit_limit is not None else fit_limit(noise.n_eff_total)
     chi2_base_per = base_fit.chi2 / noise.n_eff_total
     chi2_final_per = final_fit.chi2 / noise.n_eff_total  # type: ignore[union-attr]
     if accepted and indistinct:
@@ -439,12 +440,12 @@ def diagnose(base: Spec, measured_paths: Sequence[str | Path], runs_root: Path,
     elif accepted:
         chosen = [n for n in (pair["effects"] if pair and pair["accepted"] else [accepted[0]])]
         verdict = "effect"
-        confidence = "high" if chi2_final_per <= options.fit_limit else "low"
+        confidence = "high" if chi2_final_per <= limit else "low"
         message = (f"missing effect: {' + '.join(LIBRARY[n].title for n in chosen)}"
                    + ("" if confidence == "high" else
                       f" (low confidence: χ²/n_eff = {chi2_final_per:.2f} after adding it, above "
-                      f"{options.fit_limit:g}: it explains part of the gap only)"))
-    elif chi2_base_per <= options.fit_limit:
+                      f"{limit:.2f}: it explains part of the gap only)"))
+    elif chi2_base_per <= limit:
         verdict, confidence = "none_needed", "high"
         message = (f"no missing effect is needed: the calibrated base model fits the data within their noise "
                    f"(χ²/n_eff = {chi2_base_per:.2f})")
