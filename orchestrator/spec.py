@@ -107,6 +107,9 @@ class WallContact(Strict):
     youngs_modulus: Optional[Positive] = None
     poisson_ratio: Optional[PoissonRatio] = None
     friction: NonNegative = 0.0
+    #: Friction of the grains on the two platens (end-platen friction, LIGGGHTS only so far);
+    #: None: the same as ``friction``. The lateral wall keeps ``friction``.
+    platen_friction: Optional[NonNegative] = None
 
 
 class Contact(Strict):
@@ -308,6 +311,9 @@ class Spec(Strict):
 
 def _check_yade(contact: Contact) -> None:
     """What the YADE mapping (orchestrator.engines.yade) can represent exactly."""
+    if contact.wall.platen_friction is not None and contact.wall.platen_friction != contact.wall.friction:
+        fail("contact.wall.platen_friction", contact.wall.platen_friction,
+             "absent or equal to contact.wall.friction with engine yade (not mapped yet)")
     if contact.rolling_friction:
         fail("contact.rolling_friction", contact.rolling_friction,
              "0 or absent with engine yade (ViscElPhys has no equivalent of LIGGGHTS' epsd2 rolling model)")

@@ -21,6 +21,8 @@ TABLE_COLUMNS = ["step", "z_top", "z_bottom", "wall_radius", "force_top", "force
 _TABLE_VARIABLES = ["tstep", "ztop", "zbot", "R", "ftop", "fbot", "frad", "tnc", "tfsq", "tke"]
 #: Radius growth is split into this many runs so the neighbour lists follow the radii.
 GROWTH_CHUNKS = 10
+#: Type-pair matrices of the contact law, as the deck formats them.
+PAIR_KEYS = ("kn", "kt", "gamman", "gammat", "friction", "friction_prep", "rolling", "restitution")
 #: The parked membrane (before installation) sits at this multiple of its installed radius.
 PARK_FACTOR = 1.25
 #: The lateral force is sampled every this many steps within a control interval.
@@ -33,17 +35,19 @@ def _clamp(expr: str, cap: float) -> str:
     return f"({expr})*(abs({expr})<={c})+{c}*(({expr})>{c})-{c}*(({expr})<-{c})"
 
 
-def data_file(packing: PreparedPacking, plan: Plan, density: float, membrane: MembraneSetup | None = None) -> str:
+def data_file(packing: PreparedPacking, plan: Plan, density: float, membrane: MembraneSetup | None = None,
+              n_types: int | None = None) -> str:
     """A LIGGGHTS data file. atom_style granular: ``id type diameter density x y z``; with the
     membrane, atom_style hybrid granular molecular: ``id type x y z diameter density molecule``
     (molecule 0 grains, 1 free membrane spheres, 2 bottom row, 3 top row), its parked spheres
     (:func:`parked_membrane`) after the grains and a Bonds section."""
     lo_hi = plan.box
     n = len(packing.diameter)
-    counts = [f"{n} atoms", f"{plan.n_types} atom types"]
+    n_types = n_types or plan.n_types + (membrane is not None)
+    counts = [f"{n} atoms", f"{n_types} atom types"]
     if membrane is not None:
         counts = [f"{n + membrane.lattice.n_nodes} atoms", f"{len(membrane.lattice.bonds)} bonds",
-                  f"{plan.n_types + 1} atom types", f"{len(membrane.bond_types)} bond types"]
+                  f"{n_types} atom types", f"{len(membrane.bond_types)} bond types"]
     head = [
         "LIGGGHTS data file written by ctt", "", *counts, "",
         f"{num(lo_hi[0])} {num(lo_hi[1])} xlo xhi", f"{num(lo_hi[2])} {num(lo_hi[3])} ylo yhi",
@@ -79,6 +83,23 @@ def _with_membrane_type(matrix: list[float], n_types: int, value: float) -> list
     grid = np.asarray(matrix, dtype=float).reshape(n_types, n_types)
     out = np.full((n_types + 1, n_types + 1), value)
     out[:n_types, :n_types] = grid
+    return out.ravel().tolist()
+
+
+def _with_platen_type(matrix: list[float], n_types: int, wall_type: int, friction: float | None) -> list[float]:
+    """A row-major type-pair matrix with one more type (the platens), a copy of the wall type's row
+    and column; ``friction`` (if given) replaces the new type's entries."""
+    if not matrix:
+        return matrix
+    grid = np.asarray(matrix, dtype=float).reshape(n_types, n_types)
+    out = np.zeros((n_types + 1, n_types + 1))
+    out[:n_types, :n_types] = grid
+    out[n_types, :n_types] = grid[wall_type - 1]
+    out[:n_types, n_types] = grid[:, wall_type - 1]
+    out[n_types, n_types] = grid[wall_type - 1, wall_type - 1]
+    if friction is not None:
+        out[n_types, :] = friction
+        out[:, n_types] = friction
     return out.ravel().tolist()
 
 
@@ -120,17 +141,31 @@ def render(spec_dict: dict[str, Any], plan: Plan, packing: PreparedPacking, spec
     rolling = bool(contact.get("rolling_friction"))
     growth_chunks = max(1, min(GROWTH_CHUNKS, plan.growth_steps // plan.control_interval))
     n_types = plan.n_types
-    pairs = {key: getattr(plan, key) for key in ("kn", "kt", "gamman", "gammat", "friction", "friction_prep", "rolling")}
+    pairs = {key: getattr(plan, key) for key in PAIR_KEYS}
+    per_type = {"youngs": plan.youngs, "poisson": plan.poisson}
     if membrane is not None:
         # grain-membrane contacts: the wall stiffness, frictionless and undamped (as in YADE)
         pairs = {"kn": _with_membrane_type(plan.kn, n_types, membrane.contact_kn),
                  "kt": _with_membrane_type(plan.kt, n_types, membrane.contact_ks),
                  **{key: _with_membrane_type(getattr(plan, key), n_types, 0.0)
                     for key in ("gamman", "gammat", "friction", "friction_prep", "rolling")}}
+        pairs["restitution"] = _with_membrane_type(plan.restitution, n_types, 1.0)
+        per_type = {key: values + [values[-1]] for key, values in per_type.items()}
+        n_types += 1
+    platen_type = plan.wall_type
+    platen_friction = contact["wall"].get("platen_friction")
+    if platen_friction is not None:
+        # the platens get their own type: the wall's contact law with their own friction
+        platen_type = n_types + 1
+        pairs = {key: _with_platen_type(values, n_types, plan.wall_type,
+                                        platen_friction if key in ("friction", "friction_prep") else None)
+                 for key, values in pairs.items()}
+        per_type = {key: values + [values[plan.wall_type - 1]] if values else values for key, values in per_type.items()}
         n_types += 1
     deck = render_template(
         "liggghts/in.triaxial.j2",
-        name=spec_dict["name"], spec_hash=spec_hash, plan=plan, pairs=pairs, n_types=n_types,
+        name=spec_dict["name"], spec_hash=spec_hash, plan=plan, pairs=pairs, per_type=per_type, n_types=n_types,
+        platen_type=platen_type,
         membrane=membrane_deck(membrane, plan, len(packing.diameter)) if membrane is not None else None,
         grains="grains" if membrane is not None else "all", law=contact["law"], model=model,
         model_args=model_args, rolling=rolling, rolling_args=" rolling_friction epsd2" if rolling else "",
@@ -144,7 +179,7 @@ def render(spec_dict: dict[str, Any], plan: Plan, packing: PreparedPacking, spec
     )
     files = {
         DECK: deck,
-        "particles.data": data_file(packing, plan, spec_dict["particles"]["density"], membrane),
+        "particles.data": data_file(packing, plan, spec_dict["particles"]["density"], membrane, n_types),
         "bot.stl": platen_stl("bot", plan.platen_half, 0.0),
         "top.stl": platen_stl("top", plan.platen_half, plan.column_height),
         "plan.json": json.dumps(plan.to_dict(), indent=2) + "\n",

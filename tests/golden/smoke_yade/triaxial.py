@@ -1,4 +1,4 @@
-# ctt smoke (53379843): conventional triaxial test for YADE, rendered by ctt -- re-render, do not edit.
+# ctt smoke (8e076aef): conventional triaxial test for YADE, rendered by ctt -- re-render, do not edit.
 # Run with: yade -n -x triaxial.py   (YADE's own Python; every number is read from params.json).
 # Stages: generation -> servo-controlled isotropic compression -> strain-controlled shear.
 # Outputs use the file formats of ctt's LIGGGHTS deck, so one parser reads both engines:
