@@ -41,8 +41,10 @@ def virgin_mask(eps_a: np.ndarray) -> np.ndarray:
 
 def _initial_window(shear: pd.DataFrame, i_peak: int) -> pd.DataFrame:
     q_peak = shear["q"].iloc[i_peak]
-    window = shear.iloc[: i_peak + 1]
-    window = window[window["q"] <= 0.5 * q_peak]
+    # the contiguous initial part: rows before q first exceeds half the peak (a curve that softens
+    # and hardens again must not add its late rows below half the peak)
+    above = np.nonzero(shear["q"].to_numpy()[: i_peak + 1] > 0.5 * q_peak)[0]
+    window = shear.iloc[: int(above[0]) if len(above) else i_peak + 1]
     if len(window) < MIN_FIT_POINTS:  # coarse output: the first rows (not the curve up to the peak)
         window = shear.iloc[:MIN_FIT_POINTS]
     return window
