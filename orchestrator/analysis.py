@@ -56,12 +56,34 @@ def _slope(x: np.ndarray, y: np.ndarray) -> float:
     return float(np.polyfit(x, y, 1)[0])
 
 
-def _smooth(values: np.ndarray, width: int = 5) -> np.ndarray:
-    if len(values) < width:
+def smooth(values: np.ndarray, width: int = 5) -> np.ndarray:
+    """Centred moving average (edge values repeated); unchanged when shorter than ``width``."""
+    values = np.asarray(values, dtype=float)
+    if width < 2 or len(values) < width:
         return values
-    kernel = np.ones(width) / width
     padded = np.pad(values, width // 2, mode="edge")
-    return np.convolve(padded, kernel, mode="valid")
+    return np.convolve(padded, np.ones(width) / width, mode="valid")[: len(values)]
+
+
+def secant_e50(eps_a: np.ndarray, q: np.ndarray, i_peak: int) -> float:
+    """E50 = q50 / εa(q50), q50 half the peak, εa(q50) interpolated where q first reaches q50."""
+    q50 = 0.5 * q[i_peak]
+    above = np.nonzero(q[: i_peak + 1] >= q50)[0]
+    if not len(above):
+        return float("nan")
+    j = int(above[0])
+    eps50 = eps_a[j] if j == 0 else float(np.interp(q50, [q[j - 1], q[j]], [eps_a[j - 1], eps_a[j]]))
+    return q50 / eps50 if eps50 > 0 else float("nan")
+
+
+def dilatancy_angle_deg(rate: float) -> float:
+    """ψ (degrees) from the dilatancy rate d = −dεv/dεa: sin ψ = d/(2 + d), clipped to [−1, 1]
+    (d ≤ −1 means no lateral expansion: ψ = −90°)."""
+    if not math.isfinite(rate):
+        return float("nan")
+    if rate <= -1:
+        return -90.0
+    return math.degrees(math.asin(max(-1.0, min(1.0, rate / (2 + rate)))))
 
 
 def summarize(table: pd.DataFrame) -> dict[str, Any]:
@@ -76,14 +98,8 @@ def summarize(table: pd.DataFrame) -> dict[str, Any]:
     window = _initial_window(shear, i_peak)
     e_initial = _slope(window["eps_a"].to_numpy(), window["q"].to_numpy())
     dv_da = _slope(window["eps_a"].to_numpy(), window["eps_v"].to_numpy())
-    q50 = 0.5 * q[i_peak]
-    e50 = float("nan")
-    above = np.nonzero(q[: i_peak + 1] >= q50)[0]
-    if len(above):
-        j = int(above[0])
-        eps50 = eps_a[j] if j == 0 else float(np.interp(q50, [q[j - 1], q[j]], [eps_a[j - 1], eps_a[j]]))
-        e50 = q50 / eps50 if eps50 > 0 else float("nan")
-    rate = -np.gradient(_smooth(eps_v), eps_a) if len(shear) > 2 else np.array([float("nan")])
+    e50 = secant_e50(eps_a, q, i_peak)
+    rate = -np.gradient(smooth(eps_v), eps_a) if len(shear) > 2 else np.array([float("nan")])
     d_max = float(np.nanmax(rate))
     i_contract = int(np.argmax(eps_v))
     return {
@@ -97,7 +113,7 @@ def summarize(table: pd.DataFrame) -> dict[str, Any]:
         "max_contraction_eps_v": float(eps_v[i_contract]),
         "eps_a_at_max_contraction": float(eps_a[i_contract]),
         "max_dilatancy_rate": d_max,
-        "max_dilatancy_angle_deg": math.degrees(math.asin(max(-1.0, min(1.0, d_max / (2 + d_max))))),
+        "max_dilatancy_angle_deg": dilatancy_angle_deg(d_max),
         "q_final": float(every["q"].iloc[-1]),
         "eps_v_final": float(every["eps_v"].iloc[-1]),
         "eps_a_final": float(every["eps_a"].iloc[-1]),

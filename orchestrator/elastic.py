@@ -55,14 +55,13 @@ Seed 003, Eqs. 1–2 (the elastic unload–reload test), as printed:
 
 from __future__ import annotations
 
-import math
 from dataclasses import asdict, dataclass, fields
 from typing import Optional
 
 import numpy as np
 import pandas as pd
 
-from .analysis import MIN_FIT_POINTS, _slope, shear_rows, summarize, virgin_mask
+from .analysis import MIN_FIT_POINTS, _slope, dilatancy_angle_deg, shear_rows, summarize, virgin_mask
 
 PEAK_BAND = 0.95
 
@@ -78,16 +77,6 @@ def virgin_rows(table: pd.DataFrame) -> pd.DataFrame:
 
 
 # --------------------------------------------------------------------------- dilatancy
-
-
-def dilatancy_angle_deg(rate: float) -> float:
-    """ψ (degrees) from the dilatancy rate d = −dεv/dεa: sin ψ = d/(2 + d), clipped to [−1, 1]
-    (d ≤ −1 means no lateral expansion: ψ = −90°)."""
-    if not math.isfinite(rate):
-        return float("nan")
-    if rate <= -1:
-        return -90.0
-    return math.degrees(math.asin(max(-1.0, min(1.0, rate / (2 + rate)))))
 
 
 def dilatancy_rate(table: pd.DataFrame, eps_a_min: float, eps_a_max: float) -> float:

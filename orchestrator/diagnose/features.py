@@ -20,11 +20,12 @@ feature                definition
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Optional
 
 import numpy as np
+
+from ..analysis import dilatancy_angle_deg, secant_e50, smooth
 
 LARGE_STRAIN_FRACTION = 0.2
 
@@ -53,15 +54,6 @@ FEATURES: dict[str, FeatureInfo] = {
 }
 
 
-def smooth(values: np.ndarray, width: int) -> np.ndarray:
-    """Centred moving average (edge values repeated); unchanged when shorter than ``width``."""
-    values = np.asarray(values, dtype=float)
-    if width < 2 or len(values) < width:
-        return values
-    padded = np.pad(values, width // 2, mode="edge")
-    return np.convolve(padded, np.ones(width) / width, mode="valid")[: len(values)]
-
-
 def _initial_slope(eps_a: np.ndarray, q: np.ndarray, i_peak: int) -> float:
     half = 0.5 * q[i_peak]
     idx = [i for i in range(i_peak + 1) if q[i] <= half or i == 0]
@@ -73,16 +65,6 @@ def _initial_slope(eps_a: np.ndarray, q: np.ndarray, i_peak: int) -> float:
     return float(np.polyfit(x, y, 1)[0])
 
 
-def _secant_e50(eps_a: np.ndarray, q: np.ndarray, i_peak: int) -> float:
-    q50 = 0.5 * q[i_peak]
-    above = np.nonzero(q[: i_peak + 1] >= q50)[0]
-    if not len(above):
-        return float("nan")
-    j = int(above[0])
-    eps50 = eps_a[j] if j == 0 else float(np.interp(q50, [q[j - 1], q[j]], [eps_a[j - 1], eps_a[j]]))
-    return q50 / eps50 if eps50 > 0 else float("nan")
-
-
 def curve_features(eps_a: np.ndarray, q: np.ndarray, eps_v: Optional[np.ndarray] = None) -> dict[str, float]:
     """All features of one curve (NaN for the εv features when εv is absent)."""
     eps_a, q = np.asarray(eps_a, dtype=float), np.asarray(q, dtype=float)
@@ -92,7 +74,7 @@ def curve_features(eps_a: np.ndarray, q: np.ndarray, eps_v: Optional[np.ndarray]
     late = eps_a >= eps_a[-1] - LARGE_STRAIN_FRACTION * span
     out = {
         "E_i": _initial_slope(eps_a, q, i_peak),
-        "E50": _secant_e50(eps_a, q_s, i_peak),
+        "E50": secant_e50(eps_a, q_s, i_peak),
         "peak_q": float(q_s[i_peak]),
         "eps_a_peak": float(eps_a[i_peak]),
         "q_large": float(np.mean(q[late])),
@@ -105,6 +87,6 @@ def curve_features(eps_a: np.ndarray, q: np.ndarray, eps_v: Optional[np.ndarray]
     rate = -np.gradient(smooth(eps_v, 5), eps_a)
     d = float(np.nanmax(rate))
     out["max_contraction"] = float(np.max(eps_v))
-    out["dilatancy_angle"] = math.degrees(math.asin(max(-1.0, min(1.0, d / (2 + d))))) if d > -2 else nan
+    out["dilatancy_angle"] = dilatancy_angle_deg(d)
     out["eps_v_final"] = float(np.mean(eps_v[late]))
     return out

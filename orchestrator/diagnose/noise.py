@@ -26,6 +26,7 @@ from typing import Optional, Sequence
 import numpy as np
 
 from ..measured import MeasuredData
+from ..analysis import smooth
 from .features import FEATURES
 from .observation import Curve, Layout, measured_curve
 
@@ -115,12 +116,6 @@ def pooled_variance(groups: Sequence[np.ndarray]) -> tuple[np.ndarray, int]:
     return total / dof, dof
 
 
-def _smooth(values: np.ndarray, width: int) -> np.ndarray:
-    from .features import smooth
-
-    return smooth(values, width)
-
-
 def regularize(layout: Layout, var: np.ndarray) -> np.ndarray:
     """Pool feature variances across σ3 (relative for stress-like ones); smooth curve variances."""
     out = var.copy()
@@ -137,7 +132,7 @@ def regularize(layout: Layout, var: np.ndarray) -> np.ndarray:
         for kind in ("q", "eps_v"):
             m = layout.mask(block=b, kind=kind)
             if m.any():
-                out[m] = _smooth(var[m], SMOOTH_POINTS)
+                out[m] = smooth(var[m], SMOOTH_POINTS)
     return out
 
 
