@@ -138,7 +138,7 @@ def parse_run(run_dir: Path) -> pd.DataFrame:
         # the sample volume comes from the triangulated membrane: its equal-volume radius
         shear["wall_radius"] = equal_volume_radii(run_dir, shear)
         r0 = float(shear["wall_radius"].iloc[0])
-        measured = measured_membrane_forces(run_dir, shear)
+        measured = measured_membrane_forces(run_dir)
         if measured is not None:  # LIGGGHTS: the grains' radial force on the membrane, from the contacts
             shear["force_radial"] = shear["step"].map(measured.set_index("step")["radial_force"]).to_numpy()
     solids = sum(math.pi / 6 * t["diameter"] ** 3 * t["count"] for t in plan["sizes"])

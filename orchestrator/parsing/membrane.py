@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import json
 import math
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -45,9 +46,22 @@ def _lattice(run_dir: Path) -> tuple[np.ndarray, float, int]:
     return np.asarray(m["triangles"], dtype=int), float(m["diameter"]), int(m["n_around"])
 
 
+def _stamp(path: Path) -> tuple[str, int, int]:
+    """A cache key for a file's current content: path, modification time, size."""
+    stat = path.stat()
+    return str(path), stat.st_mtime_ns, stat.st_size
+
+
 def membrane_positions(run_dir: Path) -> dict[int, np.ndarray]:
-    """{step: (N, 3) centres} from membrane.dump (ids 1..N in lattice order)."""
-    frame = read_dump(Path(run_dir) / MEMBRANE_DUMP)
+    """{step: (N, 3) centres} from membrane.dump (ids 1..N in lattice order). Parsing a run reads
+    it for the volume, the measured forces and the profiles: it is parsed once per file content
+    (the arrays are shared: do not modify them)."""
+    return _positions(*_stamp(Path(run_dir) / MEMBRANE_DUMP))
+
+
+@lru_cache(maxsize=4)
+def _positions(path: str, mtime_ns: int, size: int) -> dict[int, np.ndarray]:
+    frame = read_dump(path)
     out = {}
     for step, group in frame.groupby("step"):
         # a step can be dumped twice (the reference row's write_dump, a bond-break run 0): keep the last
@@ -77,10 +91,7 @@ def membrane_table(run_dir: Path, table: pd.DataFrame) -> pd.DataFrame:
     n_bonds = len(membrane_record(run_dir)["bonds"])
     own = read_membrane_table(run_dir)
     if "radial_force" not in own.columns:  # LIGGGHTS: measured from the contact and membrane dumps
-        from .liggghts import read_raw_table
-
-        measured = measured_membrane_forces(run_dir, read_raw_table(Path(run_dir) / "table_shear.txt"))
-        own = own.merge(measured, on="step", how="inner")
+        own = own.merge(measured_membrane_forces(run_dir), on="step", how="inner")
     shear = table[table["stage"] == "shear"][["step", "eps_a", "q", "wall_radius"]]
     merged = shear.merge(own, on="step", how="inner")
     deviator_force = merged["q"] * math.pi * merged["wall_radius"] ** 2
@@ -125,7 +136,7 @@ def _applied_radial_load(inner_rho: np.ndarray, n_around: int, row_rise: float, 
     return sigma3 * 2.0 * math.sin(math.pi / n_around) * inner_rho * row_rise
 
 
-def measured_membrane_forces(run_dir: Path, raw: pd.DataFrame) -> pd.DataFrame | None:
+def measured_membrane_forces(run_dir: Path) -> pd.DataFrame | None:
     """Per dumped step of a LIGGGHTS membrane run (None for YADE, which measures in-process):
 
     - ``radial_force``: the grains' outward radial force on all membrane spheres (N), from the
@@ -136,11 +147,23 @@ def measured_membrane_forces(run_dir: Path, raw: pd.DataFrame) -> pd.DataFrame |
       Eq. 1 load (triangles of the inner surface, a third to each vertex), minus 1;
     - ``pressure_error_rms``: RMS over free spheres of |F_applied - F_exact| / mean |F_exact|.
 
-    ``raw`` is the raw shear table (step, z_top, z_bottom)."""
-    record = membrane_record(run_dir)
-    own = read_membrane_table(run_dir)
-    if "radial_force" in own.columns:
+    Parsing a run needs these twice (σr of the table, membrane.csv): they are computed once per
+    content of the files they come from."""
+    run_dir = Path(run_dir)
+    if "radial_force" in read_membrane_table(run_dir).columns:
         return None
+    files = [run_dir / name for name in (MEMBRANE_JSON, "plan.json", "table_shear.txt", "contact_forces.dump",
+                                         MEMBRANE_DUMP)]
+    return _measured_forces(str(run_dir), tuple(_stamp(f) for f in files)).copy()
+
+
+@lru_cache(maxsize=4)
+def _measured_forces(run_dir_text: str, stamps: tuple) -> pd.DataFrame:
+    from .liggghts import read_raw_table
+
+    run_dir = Path(run_dir_text)
+    record = membrane_record(run_dir)
+    raw = read_raw_table(run_dir / "table_shear.txt")
     plan = json.loads((Path(run_dir) / "plan.json").read_text())
     n_grains, sigma3 = int(plan["n_particles"]), float(plan["sigma3"])
     d, n_around, n_rows = float(record["diameter"]), int(record["n_around"]), int(record["n_rows"])
