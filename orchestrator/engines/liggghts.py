@@ -78,28 +78,21 @@ def parked_membrane(membrane: MembraneSetup) -> np.ndarray:
     return parked
 
 
-def _with_membrane_type(matrix: list[float], n_types: int, value: float) -> list[float]:
-    """A row-major type-pair matrix with one more type (the membrane), its pairs set to ``value``."""
-    grid = np.asarray(matrix, dtype=float).reshape(n_types, n_types)
-    out = np.full((n_types + 1, n_types + 1), value)
-    out[:n_types, :n_types] = grid
-    return out.ravel().tolist()
-
-
-def _with_platen_type(matrix: list[float], n_types: int, wall_type: int, friction: float | None) -> list[float]:
-    """A row-major type-pair matrix with one more type (the platens), a copy of the wall type's row
-    and column; ``friction`` (if given) replaces the new type's entries."""
-    if not matrix:
+def _with_extra_type(matrix: list[float], n_types: int, *, copy_of: int | None = None,
+                     value: float | None = None) -> list[float]:
+    """A row-major type-pair matrix with one more type: its row and column copy those of type
+    ``copy_of`` (1-based), or are filled with ``value``; with both, ``value`` overrides the copy."""
+    if not matrix:  # a matrix this contact law does not use
         return matrix
     grid = np.asarray(matrix, dtype=float).reshape(n_types, n_types)
     out = np.zeros((n_types + 1, n_types + 1))
     out[:n_types, :n_types] = grid
-    out[n_types, :n_types] = grid[wall_type - 1]
-    out[:n_types, n_types] = grid[:, wall_type - 1]
-    out[n_types, n_types] = grid[wall_type - 1, wall_type - 1]
-    if friction is not None:
-        out[n_types, :] = friction
-        out[:, n_types] = friction
+    if copy_of is not None:
+        k = copy_of - 1
+        out[n_types, :n_types], out[:n_types, n_types], out[n_types, n_types] = grid[k], grid[:, k], grid[k, k]
+    if value is not None:
+        out[n_types, :] = value
+        out[:, n_types] = value
     return out.ravel().tolist()
 
 
@@ -145,11 +138,8 @@ def render(spec_dict: dict[str, Any], plan: Plan, packing: PreparedPacking, spec
     per_type = {"youngs": plan.youngs, "poisson": plan.poisson}
     if membrane is not None:
         # grain-membrane contacts: the wall stiffness, frictionless and undamped (as in YADE)
-        pairs = {"kn": _with_membrane_type(plan.kn, n_types, membrane.contact_kn),
-                 "kt": _with_membrane_type(plan.kt, n_types, membrane.contact_ks),
-                 **{key: _with_membrane_type(getattr(plan, key), n_types, 0.0)
-                    for key in ("gamman", "gammat", "friction", "friction_prep", "rolling")}}
-        pairs["restitution"] = _with_membrane_type(plan.restitution, n_types, 1.0)
+        values = {"kn": membrane.contact_kn, "kt": membrane.contact_ks, "restitution": 1.0}
+        pairs = {key: _with_extra_type(matrix, n_types, value=values.get(key, 0.0)) for key, matrix in pairs.items()}
         per_type = {key: values + [values[-1]] for key, values in per_type.items()}
         n_types += 1
     platen_type = plan.wall_type
@@ -157,9 +147,9 @@ def render(spec_dict: dict[str, Any], plan: Plan, packing: PreparedPacking, spec
     if platen_friction is not None:
         # the platens get their own type: the wall's contact law with their own friction
         platen_type = n_types + 1
-        pairs = {key: _with_platen_type(values, n_types, plan.wall_type,
-                                        platen_friction if key in ("friction", "friction_prep") else None)
-                 for key, values in pairs.items()}
+        pairs = {key: _with_extra_type(matrix, n_types, copy_of=plan.wall_type,
+                                       value=platen_friction if key in ("friction", "friction_prep") else None)
+                 for key, matrix in pairs.items()}
         per_type = {key: values + [values[plan.wall_type - 1]] if values else values for key, values in per_type.items()}
         n_types += 1
     deck = render_template(
