@@ -27,7 +27,7 @@ def test_platens_get_their_own_type_with_their_friction():
     files = render_spec(rebuild(load_spec(SMOKE), {"contact": {"wall": {"platen_friction": 0.4}}})).files
     deck = files["in.triaxial"]
     assert "bot.stl type 3 " in deck and "top.stl type 3 " in deck and "primitive type 3 zplane" in deck
-    assert "zcylinder" in deck and "primitive type 2 zcylinder" in deck  # the lateral wall keeps type 2
+    assert "primitive type 2 zcylinder" in deck  # the lateral wall keeps type 2
     assert "3 atom types" in files["particles.data"]
     friction = [line for line in deck.splitlines() if line.startswith("fix m_mu")][-1].split()[-9:]
     assert [float(v) for v in friction] == [0.3, 0.0, 0.4, 0.0, 0.0, 0.4, 0.4, 0.4, 0.4]
