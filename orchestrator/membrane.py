@@ -291,3 +291,19 @@ def radius_profile(positions: FloatArray, row: IntArray) -> tuple[FloatArray, Fl
     z = np.bincount(row, weights=p[:, 2]) / counts
     r = np.bincount(row, weights=np.hypot(p[:, 0], p[:, 1])) / counts
     return z, r
+
+
+def lattice_modulus(kn: float, ks: float) -> float:
+    """The 2-D Young's modulus (N/m) of a triangular lattice of bonds with normal stiffness kn and
+    shear stiffness ks (N/m), any spacing: from the lattice's Lamé constants λ = √3 (kn − ks)/4,
+    μ = √3 (kn + ks)/4, E_2D = 4μ(λ + μ)/(λ + 2μ) = 2√3 kn (kn + ks)/(3 kn + ks).
+
+    Harmonic bonds (LIGGGHTS, ks = 0) give 2 kn/√3 with ν = 1/3; kn = ks (YADE's cohesive bonds,
+    seed 000) gives √3 kn with ν = 0. The membrane's own axial force under an axial strain εa
+    then follows compression-shell theory (Henkel & Gilbert 1952): 2π R E_2D εa, i.e. an axial
+    stress 4 E_2D εa / D on the sample.
+
+        >>> round(lattice_modulus(500.0, 0.0), 1), round(lattice_modulus(500.0, 500.0), 1)
+        (577.4, 866.0)
+    """
+    return 2.0 * math.sqrt(3.0) * kn * (kn + ks) / (3.0 * kn + ks)

@@ -11,7 +11,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from orchestrator.membrane import enclosed_volume
+from orchestrator.membrane import enclosed_volume, lattice_modulus
 from orchestrator.parsing.dumps import read_dump
 from orchestrator.parsing.liggghts import read_particles
 from orchestrator.specio import SpecError, load_spec, parse_spec, rebuild, spec_to_dict
@@ -113,6 +113,23 @@ def test_membrane_bulges_and_transmits_the_cell_pressure(membrane_run):
     engine = json.loads((membrane_run.path / "status.json").read_text())["engine"]
     tolerance = {"liggghts": 0.05, "yade": 0.15}[engine]
     assert own["transmitted_pressure"].mean() == pytest.approx(1.0e5, rel=tolerance)
+
+
+@pytest.mark.solver
+def test_membrane_axial_force_follows_compression_shell_theory(membrane_run):
+    """The membrane's own axial force (its bonds' push on the end rows) grows with the axial strain
+    as a thin shell's, 2π R E_2D εa (Henkel & Gilbert 1952), with the lattice's in-plane modulus:
+    harmonic bonds (LIGGGHTS) have no shear spring, YADE's bonds have ks."""
+    own = pd.read_csv(membrane_run.path / "membrane.csv")
+    record = _record(membrane_run)
+    engine = json.loads((membrane_run.path / "status.json").read_text())["engine"]
+    modulus = lattice_modulus(record["bond_kn"], record["bond_ks"] if engine == "yade" else 0.0)
+    stdout = (membrane_run.path / "stdout.txt").read_text()
+    radius = float(re.search(r"CTT_MEMBRANE_INSTALLED R (\S+)", stdout).group(1)) + 0.5 * record["diameter"]
+    slope = np.polyfit(own["eps_a"], own["axial_force"], 1)[0]
+    assert slope == pytest.approx(2 * math.pi * radius * modulus, rel=0.25)
+    # the grains' load on the end rows (fixed to the platens) is sample load, counted in sigma_a
+    assert (own["grain_force_top_row"].iloc[1:] > 0).all() and (own["grain_force_bottom_row"].iloc[1:] > 0).all()
 
 
 @pytest.mark.solver

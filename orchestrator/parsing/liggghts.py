@@ -129,7 +129,7 @@ def read_contact_forces(run_dir: Path, n_particles: int | None = None) -> pd.Dat
 
 def parse_run(run_dir: Path) -> pd.DataFrame:
     """The canonical table of a LIGGGHTS run directory (isotropic rows, then shear rows)."""
-    from .membrane import equal_volume_radii, has_membrane, measured_membrane_forces
+    from .membrane import equal_volume_radii, has_membrane, membrane_forces
 
     plan = json.loads((run_dir / "plan.json").read_text())
     h0, r0 = shear_reference(run_dir)
@@ -138,9 +138,12 @@ def parse_run(run_dir: Path) -> pd.DataFrame:
         # the sample volume comes from the triangulated membrane: its equal-volume radius
         shear["wall_radius"] = equal_volume_radii(run_dir, shear)
         r0 = float(shear["wall_radius"].iloc[0])
-        measured = measured_membrane_forces(run_dir)
-        if measured is not None:  # LIGGGHTS: the grains' radial force on the membrane, from the contacts
-            shear["force_radial"] = shear["step"].map(measured.set_index("step")["radial_force"]).to_numpy()
+        # σr from the grains' force on the membrane; σa also counts the grains' load on the end
+        # rows, which are fixed to the platens (the membrane's own load is reported apart)
+        forces = membrane_forces(run_dir).set_index("step")
+        shear["force_radial"] = shear["step"].map(forces["radial_force"]).to_numpy()
+        shear["force_top"] += shear["step"].map(forces["grain_force_top_row"]).fillna(0.0).to_numpy()
+        shear["force_bottom"] += shear["step"].map(forces["grain_force_bottom_row"]).fillna(0.0).to_numpy()
     solids = sum(math.pi / 6 * t["diameter"] ** 3 * t["count"] for t in plan["sizes"])
     common = dict(h0=h0, r0=r0, dt=plan["timestep"], solid_volume=solids, n_particles=plan["n_particles"],
                   sigma3=plan["sigma3"], d_mean=plan["d_mean"], m_mean=plan["m_mean"])

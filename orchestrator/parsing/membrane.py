@@ -89,16 +89,14 @@ def membrane_table(run_dir: Path, table: pd.DataFrame) -> pd.DataFrame:
     """Per shear row: the membrane's axial force and its share of the deviator force, the radial
     force of the grains on it, intact and broken bonds."""
     n_bonds = len(membrane_record(run_dir)["bonds"])
-    own = read_membrane_table(run_dir)
-    if "radial_force" not in own.columns:  # LIGGGHTS: measured from the contact and membrane dumps
-        own = own.merge(measured_membrane_forces(run_dir), on="step", how="inner")
+    own = membrane_forces(run_dir)
     shear = table[table["stage"] == "shear"][["step", "eps_a", "q", "wall_radius"]]
     merged = shear.merge(own, on="step", how="inner")
     deviator_force = merged["q"] * math.pi * merged["wall_radius"] ** 2
     merged["axial_share"] = merged["axial_force"] / deviator_force.where(deviator_force.abs() > 0)
     merged["broken_bonds"] = n_bonds - merged["intact_bonds"]
-    columns = ["step", "eps_a", "axial_force", "axial_share", "radial_force", "transmitted_pressure",
-               "intact_bonds", "broken_bonds"]
+    columns = ["step", "eps_a", "axial_force", "axial_share", "grain_force_top_row", "grain_force_bottom_row",
+               "radial_force", "transmitted_pressure", "intact_bonds", "broken_bonds"]
     extra = [c for c in ("pressure_error", "pressure_error_rms") if c in merged.columns]
     return merged[columns + extra]
 
@@ -123,9 +121,27 @@ def membrane_profiles(run_dir: Path, table: pd.DataFrame, strains: tuple[float, 
     return pd.DataFrame(rows)
 
 
+def membrane_forces(run_dir: Path) -> pd.DataFrame:
+    """Per shear row, one convention for both engines: ``axial_force``, the axial force the
+    membrane itself carries between the platens (its bonds' pull on the end rows, N, compression
+    positive); ``grain_force_top_row`` / ``grain_force_bottom_row``, the grains' axial load on the
+    end rows, which belongs to the sample's axial stress; ``radial_force``,
+    ``transmitted_pressure``, ``intact_bonds`` (and LIGGGHTS' pressure-approximation errors).
+
+    YADE splits the end rows' forces in-process. LIGGGHTS' table has the end rows' total axial
+    force; the grains' part comes from the contact dump and is taken off here."""
+    own = read_membrane_table(run_dir)
+    if "radial_force" in own.columns:
+        return own
+    own = own.merge(measured_membrane_forces(run_dir), on="step", how="inner")
+    own["axial_force"] -= 0.5 * (own["grain_force_top_row"] + own["grain_force_bottom_row"])
+    return own
+
+
 def read_membrane_table(run_dir: Path) -> pd.DataFrame:
-    """table_membrane.txt (YADE: step axial_force radial_force transmitted_pressure intact_bonds;
-    LIGGGHTS: step axial_force intact_bonds), one row per step."""
+    """table_membrane.txt as written (YADE: step axial_force grain_force_top_row
+    grain_force_bottom_row radial_force transmitted_pressure intact_bonds; LIGGGHTS: step, the end
+    rows' total axial force, intact_bonds), one row per step: read it through membrane_forces."""
     own = pd.read_csv(Path(run_dir) / MEMBRANE_TABLE, sep=r"\s+", comment="#")
     return own.drop_duplicates("step", keep="last").reset_index(drop=True)
 
@@ -141,6 +157,9 @@ def measured_membrane_forces(run_dir: Path) -> pd.DataFrame | None:
 
     - ``radial_force``: the grains' outward radial force on all membrane spheres (N), from the
       grain-membrane contacts of contact_forces.dump;
+    - ``grain_force_top_row`` / ``grain_force_bottom_row``: the grains' axial force on the end rows
+      (N, pushing the top row up / the bottom row down): load the sample puts on the platens
+      through the rows fixed to them, not load the membrane carries;
     - ``transmitted_pressure``: sigma3 times the grains' radial force on the free rows over the
       cell-pressure load applied to those rows (Pa), as YADE reports it;
     - ``pressure_error``: the applied (atom-style) load on the free rows over the exact seed 000
@@ -183,9 +202,13 @@ def _measured_forces(run_dir_text: str, stamps: tuple) -> pd.DataFrame:
     xy = np.where(m1[:, None], c[["c_pgs[1]", "c_pgs[2]"]].to_numpy(), c[["c_pgs[4]", "c_pgs[5]"]].to_numpy())
     node = np.where(m1, c["c_pgs[7]"].to_numpy(), c["c_pgs[8]"].to_numpy()).astype(int) - n_grains - 1
     radial = (force_on_membrane[:, 0] * xy[:, 0] + force_on_membrane[:, 1] * xy[:, 1]) / np.hypot(xy[:, 0], xy[:, 1])
-    per_step = pd.DataFrame({"step": c["step"].to_numpy(), "radial": radial, "free": free[node]})
+    ends = np.asarray(record["end"])[node]
+    per_step = pd.DataFrame({"step": c["step"].to_numpy(), "radial": radial, "free": free[node],
+                             "top": np.where(ends > 0, force_on_membrane[:, 2], 0.0),
+                             "bottom": np.where(ends < 0, -force_on_membrane[:, 2], 0.0)})
     total = per_step.groupby("step")["radial"].sum()
     on_free = per_step[per_step["free"]].groupby("step")["radial"].sum()
+    end_rows = per_step.groupby("step")[["top", "bottom"]].sum()
     positions = membrane_positions(run_dir)
     heights = raw.drop_duplicates("step").set_index("step")
     rows = []
@@ -205,6 +228,8 @@ def _measured_forces(run_dir_text: str, stamps: tuple) -> pd.DataFrame:
         error = np.linalg.norm((applied_vec - exact_vec)[free], axis=1)
         rows.append({
             "step": step, "radial_force": float(total[step]),
+            "grain_force_top_row": float(end_rows.at[step, "top"]),
+            "grain_force_bottom_row": float(end_rows.at[step, "bottom"]),
             "transmitted_pressure": sigma3 * float(on_free.get(step, 0.0)) / load_free,
             "pressure_error": load_free / float(exact_radial[free].sum()) - 1.0,
             "pressure_error_rms": float(np.sqrt(np.mean(error**2)) / np.mean(np.linalg.norm(exact_vec[free], axis=1))),
