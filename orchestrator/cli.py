@@ -4,10 +4,13 @@ from __future__ import annotations
 
 import argparse
 import json
+import signal
 import sys
+import threading
 from pathlib import Path
 
 from .errors import CttError, SpecError
+from .runner import Terminated, raise_terminated
 
 
 def _cmd_validate(args: argparse.Namespace) -> int:
@@ -247,6 +250,8 @@ def _add_diagnose_parsers(sub: argparse._SubParsersAction) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, raise_terminated)  # a killed ctt stops its solver, status says why
     try:
         return args.func(args)
     except SpecError as exc:
@@ -256,6 +261,11 @@ def main(argv: list[str] | None = None) -> int:
     except CttError as exc:
         print(f"ctt: error: {exc}", file=sys.stderr)
         return exc.exit_code
+    except KeyboardInterrupt as stop:  # the running solver was stopped and its status says why
+        terminated = isinstance(stop, Terminated)
+        print(f"ctt: {'terminated' if terminated else 'interrupted'}; the run directory keeps its files "
+              "and status", file=sys.stderr)
+        return 143 if terminated else 130
 
 
 if __name__ == "__main__":

@@ -117,6 +117,16 @@ def find_errors(*texts: str) -> list[str]:
     return [m.group(0).strip() for text in texts for m in _ERROR.finditer(text)]
 
 
+class Terminated(KeyboardInterrupt):
+    """Raised in ctt's main thread on SIGTERM (``kill``, a batch system's time limit), so that a
+    terminated ctt stops its solver and records why, as for Ctrl-C."""
+
+
+def raise_terminated(signum: int, frame: object) -> None:
+    """A SIGTERM handler (installed by the CLI)."""
+    raise Terminated(f"signal {signum}")
+
+
 def execute(run: RunDir, command: SolverCommand, timeout: float,
             on_poll: Optional[Callable[[], None]] = None, poll_seconds: float = 0.5) -> float:
     """Run the solver in ``run.path``; return its wall time. Raise SolverFailed on any failure."""
@@ -126,6 +136,7 @@ def execute(run: RunDir, command: SolverCommand, timeout: float,
     with open(stdout_path, "w") as out, open(stderr_path, "w") as err:
         proc = subprocess.Popen(command.argv, cwd=run.path, stdout=out, stderr=err, stdin=subprocess.DEVNULL,
                                 env=command.environment())
+        run.write_status(solver_pid=proc.pid)
         # A thread blocks in wait() so that the exit is seen at once (Popen.wait(timeout) polls, up to
         # 50 ms late); this thread polls the progress and the timeout meanwhile.
         exited = threading.Event()
@@ -143,11 +154,11 @@ def execute(run: RunDir, command: SolverCommand, timeout: float,
                     run.write_status(state="failed", reason=f"timed out after {timeout:g} s",
                                      solver_seconds=elapsed)
                     raise SolverFailed(f"{command.engine} timed out after {timeout:g} s", run.path)
-        except KeyboardInterrupt:
+        except KeyboardInterrupt as stop:
             proc.kill()
             proc.wait()
-            run.write_status(state="failed", reason="interrupted by the user",
-                             solver_seconds=time.perf_counter() - start)
+            reason = "terminated (SIGTERM)" if isinstance(stop, Terminated) else "interrupted by the user"
+            run.write_status(state="failed", reason=reason, solver_seconds=time.perf_counter() - start)
             raise
     elapsed = time.perf_counter() - start
     if on_poll:

@@ -1,0 +1,49 @@
+"""A ctt killed with SIGTERM (``kill``, a batch system's time limit) stops its solver, keeps the run
+directory and records why: nothing is left running and nothing already written is lost."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from .conftest import SMOKE, needs_liggghts
+
+pytestmark = [pytest.mark.solver, needs_liggghts]
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    return True
+
+
+def test_sigterm_stops_the_solver_and_records_why(tmp_path):
+    ctt = subprocess.Popen([sys.executable, "-m", "orchestrator.cli", "run", str(SMOKE), "--runs-dir", str(tmp_path),
+                            "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    status, deadline = {}, time.time() + 60
+    while time.time() < deadline and "solver_pid" not in status:
+        time.sleep(0.2)
+        found = list(tmp_path.glob("*/status.json"))
+        if found:
+            try:
+                status = json.loads(found[0].read_text())
+            except json.JSONDecodeError:  # caught mid-write
+                continue
+    assert "solver_pid" in status, "the solver did not start"
+    time.sleep(1.0)  # let it write something
+    ctt.send_signal(signal.SIGTERM)
+    _, err = ctt.communicate(timeout=30)
+    assert ctt.returncode == 143 and "terminated" in err
+    run_dir = found[0].parent
+    final = json.loads((run_dir / "status.json").read_text())
+    assert final["state"] == "failed" and final["reason"] == "terminated (SIGTERM)"
+    assert not _alive(final["solver_pid"])
+    assert (run_dir / "log.liggghts").stat().st_size > 0  # what the solver wrote is kept
