@@ -24,6 +24,14 @@ column and a comment, they must agree within 5 %. :attr:`MeasuredData.confining_
 gives the value (column mean, else the comment) and :func:`require_sigma3` a one-line error
 when there is none (``ctt diagnose`` needs it).
 
+The sample's height and diameter may be stated the same way, each in a comment line with its
+unit: ``# height = 12 mm`` and ``# diameter = 0.012 m`` (also ``sample height: 1.2 cm``;
+``m``, ``cm`` or ``mm`` required; a positive value). A grain size (``# grain diameter = 2 mm``)
+is not the sample's: only ``height``/``diameter`` at the start of a comment, after a comma or
+semicolon, or after ``sample`` count. :attr:`MeasuredData.height` and
+:attr:`MeasuredData.diameter` give the values in m, None when the file states none (then
+``ctt diagnose`` simulates the base spec's geometry).
+
 Names are case-insensitive; each column may appear once; any other column is an error (so a
 misspelt ``eps_v`` is not silently dropped). Example::
 
@@ -57,6 +65,7 @@ from .errors import SpecError
 
 STRESS_UNITS = {"Pa": 1.0, "kPa": 1.0e3, "MPa": 1.0e6}
 STRAIN_UNITS = {"-": 1.0, "%": 1.0e-2}
+LENGTH_UNITS = {"m": 1.0, "cm": 1.0e-2, "mm": 1.0e-3}
 COLUMNS = {"eps_a": STRAIN_UNITS, "q": STRESS_UNITS, "eps_v": STRAIN_UNITS, "sigma3": STRESS_UNITS,
            "q_err": STRESS_UNITS, "eps_v_err": STRAIN_UNITS}
 REQUIRED = ("eps_a", "q")
@@ -67,6 +76,12 @@ SIGMA3_AGREEMENT = 0.05  # a sigma3 comment and a sigma3 column must agree withi
 
 _SIGMA3_COMMENT = re.compile(r"(?:sigma_?3|σ3|σ_3)\s*[=:]\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*"
                              r"(\[?\s*([A-Za-z]+)\s*\]?)?", re.IGNORECASE)
+
+_NUMBER = r"([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)"
+_LENGTH_COMMENT = {
+    name: re.compile(r"(?:^|[#,;(]|\bsample[ _])\s*" + name + r"\s*[=:]\s*" + _NUMBER
+                     + r"\s*(\[?\s*([A-Za-z]+)\s*\]?)?", re.IGNORECASE)
+    for name in ("height", "diameter")}
 
 _HEADER = re.compile(r"^\s*([^\[\]]*?)\s*\[\s*([^\[\]]*?)\s*\]\s*$")
 
@@ -91,6 +106,8 @@ class MeasuredData:
     q_err: Optional[np.ndarray] = None  # one-sigma uncertainty of q (Pa), from a q_err column
     eps_v_err: Optional[np.ndarray] = None  # one-sigma uncertainty of εv, from an eps_v_err column
     sigma3_comment: Optional[float] = None  # σ3 (Pa) stated in a '# sigma3 = 100 kPa' comment
+    height: Optional[float] = None  # sample height (m) stated in a '# height = 12 mm' comment
+    diameter: Optional[float] = None  # sample diameter (m) stated in a '# diameter = 12 mm' comment
 
     @property
     def confining_pressure(self) -> Optional[float]:
@@ -170,6 +187,30 @@ def _comment_sigma3(path: Path, text: str) -> Optional[float]:
     return None
 
 
+def _comment_length(path: Path, text: str, name: str) -> Optional[float]:
+    """The sample's height or diameter (m) from the first comment line that states it, with its
+    unit (required)."""
+    pattern = _LENGTH_COMMENT[name]
+    for lineno, line in enumerate(text.splitlines(), start=1):
+        if not line.lstrip().startswith("#"):
+            continue
+        match = pattern.search(line.lstrip()[1:])
+        if not match:
+            continue
+        unit = match.group(3)
+        if unit not in LENGTH_UNITS:
+            shown = f"[{unit}]" if unit else "no unit"
+            raise MeasuredDataError(f"{path}: line {lineno}: {name} comment {match.group(0).strip(' ,;(')!r} has "
+                                    f"{shown}; allowed: a value with its unit, e.g. '# {name} = 12 mm' "
+                                    f"({', '.join(LENGTH_UNITS)})")
+        value = float(match.group(1)) * LENGTH_UNITS[unit]
+        if not value > 0:
+            raise MeasuredDataError(f"{path}: line {lineno}: {name} = {match.group(1)} {unit}; "
+                                    f"allowed: a positive sample {name}")
+        return value
+    return None
+
+
 def require_sigma3(data: MeasuredData) -> float:
     """The confining pressure of a measured test (Pa); a one-line error when the file has none."""
     value = data.confining_pressure
@@ -239,4 +280,5 @@ def read_measured(path: str | Path) -> MeasuredData:
                                     f"sigma3 = {comment / 1e3:.4g} kPa; allowed: values within "
                                     f"{100 * SIGMA3_AGREEMENT:g} % of each other")
     return MeasuredData(path=path, eps_a=eps_a, q=np.asarray(data["q"]), units=units, sigma3_comment=comment,
-                        **optional)
+                        height=_comment_length(path, text, "height"),
+                        diameter=_comment_length(path, text, "diameter"), **optional)

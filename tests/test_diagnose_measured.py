@@ -66,3 +66,29 @@ def test_diagnose_stops_before_any_solver_on_bad_input(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and "--noise" in err[0]
     assert not runs.exists()  # nothing was run
+
+
+def test_sample_height_and_diameter_from_comments(tmp_path):
+    path = _write(tmp_path, "# short sample, grain diameter = 2 mm\n# sigma3 = 60 kPa, height = 12 mm\n"
+                            "# sample diameter: 1.2 cm\neps_a [%], q [kPa]\n0, 0\n1, 5\n")
+    m = read_measured(path)
+    assert m.height == pytest.approx(0.012) and m.diameter == pytest.approx(0.012)  # not the grain diameter
+    plain = read_measured(_write(tmp_path, "# sigma3 = 60 kPa\neps_a [%], q [kPa]\n0, 0\n1, 5\n", "p.csv"))
+    assert plain.height is None and plain.diameter is None  # the base spec's geometry
+
+
+@pytest.mark.parametrize("text,expected", [
+    ("# height = 12\neps_a [%], q [kPa]\n0, 0\n1, 5\n", ["line 1", "height comment", "no unit", "mm"]),
+    ("# height = 12 in\neps_a [%], q [kPa]\n0, 0\n1, 5\n", ["[in]", "allowed", "m, cm, mm"]),
+    ("# x\n# diameter = -5 mm\neps_a [%], q [kPa]\n0, 0\n1, 5\n", ["line 2", "positive sample diameter"]),
+    ("# height = 0 m\neps_a [%], q [kPa]\n0, 0\n1, 5\n", ["positive sample height"]),
+])
+def test_bad_geometry_comments_give_one_clear_line(tmp_path, text, expected):
+    path = _write(tmp_path, text)
+    with pytest.raises(MeasuredDataError) as info:
+        read_measured(path)
+    line = info.value.lines[0]
+    assert len(info.value.lines) == 1 and line.startswith(f"{path}: ")
+    for part in expected:
+        assert part in line, (part, line)
+
