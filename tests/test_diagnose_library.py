@@ -8,7 +8,7 @@ import pytest
 from orchestrator.diagnose.effects import LIBRARY, PLATEN_KEY, default_candidates, dispersed_psd
 from orchestrator.diagnose.observation import Curve
 from orchestrator.diagnose.parameters import base_parameters, get_path
-from orchestrator.diagnose.runs import Evaluator
+from orchestrator.diagnose.runs import Condition, Evaluator
 from orchestrator.diagnose.synth import Noise, parse_effects, parse_noise, truth_specs, write_measured
 from orchestrator.diagnose.transforms import apparatus_compliance, membrane_restraint
 from orchestrator.errors import SpecError
@@ -101,6 +101,22 @@ def test_base_parameters_and_run_specs(tmp_path):
     assert other.stages.isotropic.sigma3 == 140e3 and other.seed == 8 and other.contact.rolling_friction == 0.02
     assert other.name != a.name
     assert not list(tmp_path.iterdir())  # nothing is run or written by building specs
+
+
+def test_each_test_is_simulated_with_its_own_geometry(tmp_path):
+    base = load_spec(SMOKE)
+    params = {p.name: p for p, _ in base_parameters(base)}
+    tests = [Condition(60e3), Condition(60e3, height=0.012), Condition(140e3, height=0.012, diameter=0.01)]
+    ev = Evaluator(base, tests, [7], tmp_path, params, {})
+    theta = {"friction": 0.4, "stiffness": 1.0e5}
+    plain, short, narrow = (ev.spec(theta, t, 7) for t in tests)
+    # a file without a geometry: the very spec (name, hash) of a plain σ3, so old caches stay valid
+    assert ev.spec_data(theta, Condition(60e3), 7) == ev.spec_data(theta, 60e3, 7)
+    assert plain.sample.height == base.sample.height and plain.sample.diameter == base.sample.diameter
+    assert short.sample.height == 0.012 and short.sample.diameter == base.sample.diameter
+    assert short.particles == base.particles and short.name != plain.name  # grains unchanged, own run
+    assert narrow.sample.diameter == 0.01 and narrow.stages.isotropic.sigma3 == 140e3
+    assert ev.sigma3 == [60e3, 60e3, 140e3]
 
 
 def test_synth_truth_specs_differ_in_seed_and_count():

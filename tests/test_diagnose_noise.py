@@ -94,3 +94,23 @@ def test_rms_gap_of_a_known_offset():
     gaps = rms_gap(layout, y, y_meas)
     assert gaps["all"] == pytest.approx(4e3) and gaps["a"] == pytest.approx(4e3)
     assert rms_gap(layout, y, y_meas, kind="eps_v")["all"] == pytest.approx(0.0)
+
+
+def test_feature_scatter_is_pooled_per_sample_geometry():
+    """A short sample (fewer grains) keeps its own feature scatter; tests of one geometry pool
+    across σ3 (relative for stress-like features), as before."""
+    from dataclasses import replace
+
+    from orchestrator.diagnose.noise import regularize
+
+    base = measured(peaked_curve(n=21), sigma3=100e3)
+    files = [replace(base, sigma3=np.full(len(base.eps_a), s), height=h) for s, h in
+             ((60e3, None), (140e3, None), (60e3, 0.012), (140e3, 0.012))]
+    layout = build_layout(files)
+    var = np.ones(layout.n)
+    peak = [i for i, r in enumerate(layout.rows) if r.name == "peak_q"]
+    var[peak] = [1.0, 1.0, 9.0, 9.0]
+    out = regularize(layout, var)
+    assert out[peak[0]] < 1.5 < 5 < out[peak[2]]  # not averaged with the other geometry
+    same = regularize(build_layout(files[:2]), np.ones(build_layout(files[:2]).n))
+    np.testing.assert_allclose(same, regularize(layout, np.ones(layout.n))[: len(same)])

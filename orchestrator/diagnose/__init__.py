@@ -3,14 +3,14 @@
 Modules, one job each:
 
 - :mod:`.features`: curve features (moduli, peak, large-strain q, contraction, dilatancy);
-- :mod:`.observation`: the observation vector (features + curve points per σ3);
+- :mod:`.observation`: the observation vector (features + curve points per measured test);
 - :mod:`.noise`: stated uncertainty + DEM seed scatter, correlated points, n_eff;
 - :mod:`.parameters`: fitted parameters, prior ranges, internal coordinates;
 - :mod:`.effects` and :mod:`.transforms`: the candidate-effect library;
 - :mod:`.runs`: θ → specs → parallel cached runs (the series machinery) → curves;
 - :mod:`.fit`: finite differences, Broyden-updated Gauss-Newton with scipy's bounded least squares;
 - :mod:`.ranking`: signatures with the base-parameter directions projected out;
-- :mod:`.selection`: ΔBIC with n_eff, the left-out σ3, the decision;
+- :mod:`.selection`: ΔBIC with n_eff, the left-out test, the decision;
 - :mod:`.workflow`: the whole diagnosis; :mod:`.report`: its HTML report and files;
 - :mod:`.synth`: hidden-effect "measured" data.
 """

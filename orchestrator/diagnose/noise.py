@@ -9,7 +9,8 @@ The residual model − measured of one row has the variance
 - σ_seed: the scatter of one realisation, pooled over all groups of runs that differ only in
   their packing ``seed`` (the model's prediction is the mean of K seeds; the measured sample
   is one realisation of its own, hence 1 + 1/K). Stress-like features are pooled across the
-  confining pressures relative to σ3; curve variances are smoothed along the strain;
+  confining pressures relative to σ3, among the tests of one sample geometry (height and
+  diameter); curve variances are smoothed along the strain, per test;
 - σ_floor: a small floor (0.5 % of the scale of the row) so that no row has zero noise.
 
 Curve points are correlated (neighbouring points of one curve move together). The lag-1
@@ -117,17 +118,23 @@ def pooled_variance(groups: Sequence[np.ndarray]) -> tuple[np.ndarray, int]:
 
 
 def regularize(layout: Layout, var: np.ndarray) -> np.ndarray:
-    """Pool feature variances across σ3 (relative for stress-like ones); smooth curve variances."""
+    """Pool feature variances across σ3 (relative for stress-like ones) among the tests of one
+    sample geometry (a shorter sample has fewer grains and its own scatter); smooth curve variances."""
     out = var.copy()
     sigma3 = np.array([b.sigma3 for b in layout.blocks])
-    ref = float(np.mean(sigma3))
-    for name, info in FEATURES.items():
-        idx = [i for i, r in enumerate(layout.rows) if r.kind == "feature" and r.name == name]
-        if not idx:
-            continue
-        scale = np.array([(sigma3[layout.rows[i].block] / ref) if info.stress_like else 1.0 for i in idx])
-        pooled = float(np.nanmean(var[idx] / scale**2))
-        out[idx] = pooled * scale**2
+    geometries: dict[tuple, list[int]] = {}
+    for b, block in enumerate(layout.blocks):
+        geometries.setdefault((block.height, block.diameter), []).append(b)
+    for members in geometries.values():
+        ref = float(np.mean(sigma3[members]))
+        for name, info in FEATURES.items():
+            idx = [i for i, r in enumerate(layout.rows) if r.kind == "feature" and r.name == name
+                   and r.block in members]
+            if not idx:
+                continue
+            scale = np.array([(sigma3[layout.rows[i].block] / ref) if info.stress_like else 1.0 for i in idx])
+            pooled = float(np.nanmean(var[idx] / scale**2))
+            out[idx] = pooled * scale**2
     for b in range(len(layout.blocks)):
         for kind in ("q", "eps_v"):
             m = layout.mask(block=b, kind=kind)

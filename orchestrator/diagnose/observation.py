@@ -1,6 +1,6 @@
 """The observation vector: curve features and curve points of every measured test, in one layout.
 
-For each measured test (one confining pressure, a :class:`Block`) the vector holds its curve
+For each measured test (one confining pressure and sample geometry, a :class:`Block`) the vector holds its curve
 features (:mod:`.features`) and its q and εv at the measured strains inside the common strain
 range (the curve rows; εa = 0 is left out). A simulated test is sampled at the same strains
 (linear interpolation), so measured and simulated vectors line up row by row.
@@ -36,13 +36,26 @@ class Curve:
 
 @dataclass(frozen=True)
 class Block:
-    """One measured test: its label, σ3, comparison strains and feature names."""
+    """One measured test: its label, σ3, comparison strains, feature names and the sample height
+    and diameter its file states (None: the base spec's)."""
 
     label: str
     sigma3: float
     grid: np.ndarray
     features: tuple[str, ...]
     has_eps_v: bool
+    height: Optional[float] = None
+    diameter: Optional[float] = None
+
+    @property
+    def title(self) -> str:
+        """σ3 and the stated geometry, for report labels."""
+        out = f"σ3 = {self.sigma3 / 1e3:.4g} kPa"
+        if self.height is not None:
+            out += f", H = {self.height * 1e3:.4g} mm"
+        if self.diameter is not None:
+            out += f", D = {self.diameter * 1e3:.4g} mm"
+        return out
 
     @property
     def curve_mask(self) -> np.ndarray:
@@ -111,7 +124,7 @@ def build_layout(measured: Sequence[MeasuredData], model_end: Optional[float] = 
         has_v = data.eps_v is not None
         feats = curve_features(grid, data.q[: len(grid)], data.eps_v[: len(grid)] if has_v else None)  # type: ignore[index]
         names = tuple(n for n in FEATURES if np.isfinite(feats[n]) and (has_v or not FEATURES[n].needs_eps_v))
-        block = Block(data.label, require_sigma3(data), grid, names, has_v)
+        block = Block(data.label, require_sigma3(data), grid, names, has_v, data.height, data.diameter)
         blocks.append(block)
         rows += [Row(b, "feature", n) for n in names]
         points = grid[block.curve_mask]

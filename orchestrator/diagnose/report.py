@@ -2,11 +2,12 @@
 
 ``OUT/`` holds:
 - ``report.html`` (``templates/report/diagnose.html.j2``): the verdict, the gap numbers, the
-  measured vs base (as given) vs calibrated base vs extended curves at every σ3, the feature
+  measured vs base (as given) vs calibrated base vs extended curves of every test, the feature
   residuals before and after, the fitted values with their standard errors, every candidate
   with its score and why it was accepted or rejected, the noise model, runs and wall time;
-- ``curves_<label>.png`` per σ3 and ``feature_residuals.png``;
-- ``features.csv`` (one row per feature and σ3), ``candidates.csv``, ``diagnosis.json``;
+- ``curves_<label>.png`` per measured test and ``feature_residuals.png``;
+- ``features.csv`` (one row per feature and test; a ``height`` and ``diameter`` column when a
+  file states its geometry), ``candidates.csv``, ``diagnosis.json``;
 - ``calibrated.yaml`` (the base spec with its calibrated parameters) and, when an effect is
   named, ``extended.yaml`` (that spec with the effect). A transform effect is not a spec key:
   it is stated in the YAML's header comment and in ``diagnosis.json`` (``postprocess``).
@@ -49,14 +50,17 @@ def _fmt(value: Any, scale: float = 1.0, digits: int = 4) -> str:
 
 
 def feature_rows(d: Diagnosis) -> list[dict[str, Any]]:
-    """Feature residuals per σ3: measured, σ, each model stage, and z = (model − measured)/σ."""
+    """Feature residuals per test: measured, σ, each model stage, and z = (model − measured)/σ."""
     rows = []
+    geometry = any(b.height is not None or b.diameter is not None for b in d.layout.blocks)
     for i, row in enumerate(d.layout.rows):
         if row.kind != "feature":
             continue
         block = d.layout.blocks[row.block]
         out = {"sigma3": block.sigma3, "measured_file": block.label, "feature": row.name,
                "unit": FEATURES[row.name].unit, "measured": float(d.y_meas[i]), "sigma": float(d.noise.sigma[i])}
+        if geometry:
+            out = {"sigma3": block.sigma3, "height": block.height, "diameter": block.diameter, **out}
         for key, name in (("start", "as_given"), ("base", "calibrated"), ("final", "extended")):
             out[name] = float(d.vectors[key][i])
             out[f"z_{name}"] = float((d.vectors[key][i] - d.y_meas[i]) / d.noise.sigma[i])
@@ -81,7 +85,7 @@ def candidate_rows(d: Diagnosis) -> list[dict[str, Any]]:
 
 
 def gap_numbers(d: Diagnosis) -> dict[str, Any]:
-    """RMS q and εv per stage and σ3, χ² per stage, and the shrink of the q gap."""
+    """RMS q and εv per stage and test, χ² per stage, and the shrink of the q gap."""
     out: dict[str, Any] = {"rms_q": {}, "rms_eps_v": {}, "chi2": d.chi2, "n_eff": d.n_eff}
     for key in STAGES:
         out["rms_q"][key] = rms_gap(d.layout, d.vectors[key], d.y_meas, "q")
@@ -150,15 +154,16 @@ def _figures(d: Diagnosis, out: Path) -> list[dict[str, str]]:
         top.legend(fontsize=8)
         for ax in (top, bottom):
             ax.grid(alpha=0.3)
-        fig.suptitle(f"{block.label}: σ3 = {block.sigma3 / 1e3:.4g} kPa")
+        fig.suptitle(f"{block.label}: {block.title}")
         name = f"curves_{block.label}.png"
         fig.savefig(out / name, dpi=110)
         plt.close(fig)
-        figures.append({"file": name, "title": f"σ3 = {block.sigma3 / 1e3:.4g} kPa ({block.label})"})
+        figures.append({"file": name, "title": f"{block.title} ({block.label})"})
     rows = feature_rows(d)
     if rows:
         fig, ax = plt.subplots(figsize=(8, 4))
-        labels = [f"{r['feature']}\n{r['sigma3'] / 1e3:.0f} kPa" for r in rows]
+        labels = [f"{r['feature']}\n{r['sigma3'] / 1e3:.0f} kPa"
+                  + (f", H {r['height'] * 1e3:.3g} mm" if r.get("height") is not None else "") for r in rows]
         x = np.arange(len(rows))
         ax.bar(x - 0.2, [r["z_calibrated"] for r in rows], 0.4, label="calibrated base", color="tab:blue")
         if d.verdict == "effect":

@@ -1,7 +1,8 @@
-"""Model evaluations through the series machinery: θ → specs (σ3 × seed) → parallel cached runs → curves.
+"""Model evaluations through the series machinery: θ → specs (test × seed) → parallel cached runs → curves.
 
 A point θ maps parameter names to values (base parameters and effect parameters). Each point
-is run at every measured σ3 with the same K packing seeds (common random numbers: the
+is run for every measured test - its σ3 and, when its file states them, its sample height and
+diameter (:class:`Condition`; otherwise the base spec's geometry) - with the same K packing seeds (common random numbers: the
 perturbed runs of a finite difference start from the same packings as the reference). All the
 runs of a batch of points go into one :func:`orchestrator.series.run_series` call, so they run
 in parallel, and a run directory named by its spec is never run twice. An effect at its null
@@ -33,9 +34,31 @@ from .parameters import Parameter, set_path
 Theta = dict[str, float]
 
 
+@dataclass(frozen=True)
+class Condition:
+    """What one measured test fixes in the model: σ3 (Pa) and, when stated, the sample's height
+    and diameter (m; None: the base spec's)."""
+
+    sigma3: float
+    height: Optional[float] = None
+    diameter: Optional[float] = None
+
+    @classmethod
+    def of(cls, value: "Condition | float") -> "Condition":
+        return value if isinstance(value, Condition) else cls(float(value))
+
+    def describe(self) -> str:
+        out = f"sigma3 = {self.sigma3:g} Pa"
+        if self.height is not None:
+            out += f", height = {self.height:g} m"
+        if self.diameter is not None:
+            out += f", diameter = {self.diameter:g} m"
+        return out
+
+
 @dataclass
 class Prediction:
-    """The runs of one point θ: per block (σ3), the curves of every finished seed."""
+    """The runs of one point θ: per block (measured test), the curves of every finished seed."""
 
     theta: Theta
     curves: list[list[Curve]]
@@ -91,13 +114,15 @@ def _digest(data: dict) -> str:
 
 
 class Evaluator:
-    """Runs points θ for one base spec, a list of σ3 and K seeds; keeps count of solver runs."""
+    """Runs points θ for one base spec, a list of tests (σ3 and geometry) and K seeds; keeps count
+    of solver runs. ``tests`` may be plain σ3 values (the base geometry)."""
 
-    def __init__(self, base: Spec, sigma3: Sequence[float], seeds: Sequence[int], runs_root: Path,
+    def __init__(self, base: Spec, tests: Sequence["Condition | float"], seeds: Sequence[int], runs_root: Path,
                  parameters: dict[str, Parameter], effects: dict[str, Effect], workers: Optional[int] = None,
                  dask: Optional[str] = None, timeout: float = 3600.0, prefix: str = "dg"):
         self.base = base
-        self.sigma3 = [float(s) for s in sigma3]
+        self.tests = [Condition.of(t) for t in tests]
+        self.sigma3 = [t.sigma3 for t in self.tests]
         self.seeds = [int(s) for s in seeds]
         self.runs_root = Path(runs_root)
         self.parameters = parameters
@@ -111,18 +136,23 @@ class Evaluator:
         self._curves: dict[str, Curve] = {}
 
     # ------------------------------------------------------------------ specs
-    def spec_data(self, theta: Theta, sigma3: float, seed: int) -> dict:
-        """The spec mapping of one run (validated later)."""
+    def spec_data(self, theta: Theta, test: "Condition | float", seed: int) -> dict:
+        """The spec mapping of one run of one test (validated later)."""
+        test = Condition.of(test)
         data = apply_theta(self.base, theta, self.parameters, self.effects)
-        data = set_path(data, "stages.isotropic.sigma3", float(sigma3))
+        data = set_path(data, "stages.isotropic.sigma3", float(test.sigma3))
+        if test.height is not None:
+            data = set_path(data, "sample.height", float(test.height))
+        if test.diameter is not None:
+            data = set_path(data, "sample.diameter", float(test.diameter))
         data["seed"] = int(seed)
         data.pop("name", None)
         data["name"] = f"{self.prefix}-{self.base.name[:24]}-{_digest(data)}"
         return data
 
-    def spec(self, theta: Theta, sigma3: float, seed: int) -> Spec:
-        data = self.spec_data(theta, sigma3, seed)
-        return parse_spec(data, f"diagnose point {theta} (sigma3 = {sigma3:g} Pa, seed {seed})")
+    def spec(self, theta: Theta, test: "Condition | float", seed: int) -> Spec:
+        data = self.spec_data(theta, test, seed)
+        return parse_spec(data, f"diagnose point {theta} ({Condition.of(test).describe()}, seed {seed})")
 
     # ------------------------------------------------------------------ running
     def evaluate(self, thetas: Sequence[Theta], label: str = "batch",
@@ -131,7 +161,7 @@ class Evaluator:
         (``seeds`` overrides the evaluator's packing seeds)."""
         start = time.perf_counter()
         seeds = list(seeds) if seeds is not None else self.seeds
-        plan: list[list[list[Spec]]] = [[[self.spec(t, s, k) for k in seeds] for s in self.sigma3] for t in thetas]
+        plan: list[list[list[Spec]]] = [[[self.spec(t, c, k) for k in seeds] for c in self.tests] for t in thetas]
         todo: dict[str, Spec] = {}
         for per_point in plan:
             for per_block in per_point:
@@ -166,7 +196,7 @@ class Evaluator:
                     if run_dir is None:
                         failed.append(spec.name)
                         continue
-                    block_curves.append(self._transformed(run_dir, theta))
+                    block_curves.append(self._transformed(run_dir, theta, spec))
                     block_dirs.append(run_dir)
                 curves.append(block_curves)
                 dirs.append(block_dirs)
@@ -174,23 +204,24 @@ class Evaluator:
         self.stats.wall_seconds += time.perf_counter() - start
         return predictions
 
-    def _transformed(self, run_dir: str, theta: Theta) -> Curve:
+    def _transformed(self, run_dir: str, theta: Theta, spec: Optional[Spec] = None) -> Curve:
+        """The run's curve with the transform effects of θ applied (on the run's own geometry)."""
         if run_dir not in self._curves:
             self._curves[run_dir] = read_curve(Path(run_dir))
         curve = self._curves[run_dir]
         for effect in self.effects.values():
             name = effect.parameter.name
             if effect.kind == "transform" and name in theta:
-                curve = effect.apply_curve(curve, theta[name], self.base)
+                curve = effect.apply_curve(curve, theta[name], spec if spec is not None else self.base)
         return curve
 
 
 def check_runnable(evaluator: Evaluator, theta: Theta) -> None:
     """Validate every spec of a point before anything runs (one-line SpecError otherwise)."""
-    for s in evaluator.sigma3:
+    for c in evaluator.tests:
         for k in evaluator.seeds:
             try:
-                evaluator.spec(theta, s, k)
+                evaluator.spec(theta, c, k)
             except SpecError:
                 raise
             except CttError as exc:  # pragma: no cover - defensive

@@ -1,13 +1,14 @@
-"""Accepting an effect: ΔBIC with an effective sample size, and a left-out confining pressure.
+"""Accepting an effect: ΔBIC with an effective sample size, and a left-out measured test.
 
 BIC = χ² + k ln n_eff (χ² of the noise-weighted residuals, k fitted parameters, n_eff the
 effective number of independent observations, :mod:`.noise`). An effect is accepted when
 (1) ΔBIC = BIC_extended − BIC_base ≤ −(threshold + 3 sd), threshold 6 (strong evidence) and sd
 the standard deviation of Δχ² that the DEM noise of the two model predictions alone causes
 (:func:`.noise.chi2_noise_var`): the improvement must stand out of the evaluation noise,
-(2) it predicts a confining pressure left out of the fit better than the base model does:
-for each σ3 in turn, both models are refitted on the others (on their local linear models)
-and the χ² of the left-out σ3 is summed (with a single σ3 this test is not available), and
+(2) it predicts a measured test (a confining pressure, or a sample height) left out of the fit
+better than the base model does: for each test in turn, both models are refitted on the others
+(on their local linear models) and the χ² of the left-out test is summed (with a single test
+this check is not available), and
 (3) its fitted value is not at its null value. An accepted effect leaves a χ² per effective
 observation; above :func:`fit_limit` = 1 + 2 sqrt(2/n_eff) (the 2-sigma upper end of χ²/n_eff for
 a model that fits within the noise) it is named with low confidence: it explains part of the
@@ -76,9 +77,9 @@ def decide(chi2_base: float, k_base: int, chi2_ext: float, k_ext: int, n_eff: fl
     ok_loo = True
     if loo_base is not None and loo_ext is not None:
         ok_loo = loo_ext < loo_base
-        reasons.append(f"left-out σ3 χ² {loo_ext:.1f} vs base {loo_base:.1f} ({'better' if ok_loo else 'not better'})")
+        reasons.append(f"left-out test χ² {loo_ext:.1f} vs base {loo_base:.1f} ({'better' if ok_loo else 'not better'})")
     else:
-        reasons.append("left-out σ3 test not available (one σ3)")
+        reasons.append("left-out test check not available (one test)")
     if at_null:
         reasons.append("fitted value at the null value (effect off)")
     return Decision(ok_bic and ok_loo and not at_null, d, loo_base, loo_ext, at_null, tuple(reasons))

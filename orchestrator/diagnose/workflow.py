@@ -1,16 +1,17 @@
 """The whole diagnosis: calibrate the base, rank the candidates, refit, confirm, select, extend.
 
-1. Read the measured tests (one per σ3) and check every spec of the first points: bad input
-   stops here, before any solver starts.
+1. Read the measured tests (each its own σ3 and, when its file states them, sample height and
+   diameter) and check every spec of the first points: bad input stops here, before any solver
+   starts.
 2. One parallel batch: the base spec and one finite-difference point per base parameter, each
-   at every σ3 with K seeds. Their seed groups give the DEM scatter (:mod:`.noise`).
+   for every measured test (its σ3 and geometry) with K seeds. Their seed groups give the DEM scatter (:mod:`.noise`).
 3. Calibrate the base parameters (:func:`.fit.gauss_newton_many`, kernel-regression local models).
 4. One probe run per spec candidate at the calibrated base and at the base as given (transform
    candidates need none); rank by the misfit their signature removes beyond the base
    directions (:mod:`.ranking`).
 5. Refit the most promising ones jointly with the base parameters, in lockstep, from two starts.
 6. Confirm the calibrated base and every refit on fresh seeds; decide with ΔBIC beyond the DEM
-   noise and the left-out σ3 (:mod:`.selection`); flag effects the data cannot tell apart;
+   noise and the left-out test (:mod:`.selection`); flag effects the data cannot tell apart;
    optionally try the best pair together (``Options.pairs``).
 7. The verdict, the extended spec and the gap numbers (:class:`Diagnosis`).
 """
@@ -34,7 +35,7 @@ from .noise import NoiseModel, build_noise, chi2_noise_var, measurement_sigma
 from .observation import Layout, build_layout, measured_curve
 from .parameters import Parameter, base_parameters
 from .ranking import Score, rank, similar_pairs
-from .runs import Evaluator, Prediction, Theta
+from .runs import Condition, Evaluator, Prediction, Theta
 from .selection import BIC_THRESHOLD, FIT_LIMIT, Decision, bic, decide, fit_limit, loo_chi2
 
 FD_STEP_LOG = {"friction": 0.4, "stiffness": 0.7}
@@ -44,6 +45,7 @@ NULL_TOLERANCE = 0.02  # fitted within 2 % of the prior range of the null value:
 AMBIGUOUS_BIC = 2.0  # two accepted effects closer in BIC than this plus 1 sd of DEM noise: not told apart
 TIMEOUT_FACTOR = 20.0  # later runs may take this many times the slowest run of the first batch
 MIN_TIMEOUT = 60.0
+MIN_GRAINS_ACROSS = 3  # a stated sample height or diameter must hold at least this many of the largest grains
 
 
 @dataclass
@@ -151,7 +153,7 @@ class _Context:
         self.parameters = {p.name: p for p in self.base_params} | {e.parameter.name: e.parameter for e in candidates}
         self.effects = {e.name: e for e in candidates}
         seeds = [base.seed + i for i in range(options.seeds)]
-        self.evaluator = Evaluator(base, [require_sigma3(m) for m in measured], seeds, runs_root,
+        self.evaluator = Evaluator(base, [test_condition(m) for m in measured], seeds, runs_root,
                                    {p.name: p for p in self.base_params}, self.effects, workers=options.workers,
                                    dask=options.dask, timeout=options.timeout)
         self.layout: Optional[Layout] = None
@@ -182,6 +184,11 @@ def _key(theta: Theta) -> tuple:
     return tuple(sorted((k, float(f"{v:.9g}")) for k, v in theta.items()))
 
 
+def test_condition(data: MeasuredData) -> Condition:
+    """What a measured test fixes in the model: its σ3 and the geometry its file states."""
+    return Condition(require_sigma3(data), data.height, data.diameter)
+
+
 def read_inputs(measured_paths: Sequence[str | Path]) -> list[MeasuredData]:
     """Read every measured file and its σ3 (one-line errors); at least one file."""
     if not measured_paths:
@@ -190,6 +197,16 @@ def read_inputs(measured_paths: Sequence[str | Path]) -> list[MeasuredData]:
     for m in measured:
         require_sigma3(m)
     return measured
+
+
+def check_geometry(base: Spec, measured: Sequence[MeasuredData]) -> None:
+    """A stated sample height or diameter must hold several grains (one-line error naming the file)."""
+    d_max = max(p.diameter for p in base.particles.psd)
+    for m in measured:
+        for name, value in (("height", m.height), ("diameter", m.diameter)):
+            if value is not None and value < MIN_GRAINS_ACROSS * d_max:
+                raise SpecError([f"{m.path}: {name} = {value * 1e3:.4g} mm: allowed: at least {MIN_GRAINS_ACROSS} "
+                                 f"grain diameters of the base spec ({MIN_GRAINS_ACROSS * d_max * 1e3:.4g} mm)"])
 
 
 def select_candidates(base: Spec, options: Options) -> tuple[list[Effect], dict[str, str]]:
@@ -220,6 +237,7 @@ def diagnose(base: Spec, measured_paths: Sequence[str | Path], runs_root: Path,
     options = options or Options()
     t_start = time.perf_counter()
     measured = read_inputs(measured_paths)
+    check_geometry(base, measured)
     if options.seeds < 1:
         raise SpecError([f"ctt diagnose: --seeds = {options.seeds}: allowed: 1 or more (2 or more to measure "
                          f"the DEM scatter)"])
@@ -233,9 +251,9 @@ def diagnose(base: Spec, measured_paths: Sequence[str | Path], runs_root: Path,
     # every spec of the first batch and of the probes is validated before any solver starts
     for t in [ctx.theta(names, x_start)] + [
             {**ctx.start, e.parameter.name: e.probe} for e in candidates if e.kind == "spec"]:
-        for s in ctx.evaluator.sigma3:
+        for c in ctx.evaluator.tests:
             for k in ctx.evaluator.seeds:
-                ctx.evaluator.spec(t, s, k)
+                ctx.evaluator.spec(t, c, k)
 
     # ---- batch 1: base point + finite differences (also the seed-scatter groups)
     fd_points = [x_start] + [x_start + np.eye(len(names))[i] * steps[i] for i in range(len(names))]
@@ -461,6 +479,9 @@ def diagnose(base: Spec, measured_paths: Sequence[str | Path], runs_root: Path,
             "solver_wall_seconds": stats.wall_seconds, "wall_seconds": time.perf_counter() - t_start,
             "seeds": ctx.evaluator.seeds, "confirm_seeds": [base.seed + options.seeds + i for i in range(options.confirm_seeds)],
             "sigma3": ctx.evaluator.sigma3, "workers": options.workers}
+    if any(c.height is not None or c.diameter is not None for c in ctx.evaluator.tests):
+        runs["height"] = [c.height for c in ctx.evaluator.tests]
+        runs["diameter"] = [c.diameter for c in ctx.evaluator.tests]
     return Diagnosis(base, measured, layout, noise, y_meas, ctx.parameters, ctx.start, theta_base, theta_final,
                      base_se, {"start": first[0], "base": pred_base, "final": pred_final}, vectors, chi2, cands,
                      skipped, [n for n in (pair["effects"] if pair and pair["accepted"] else accepted[:1])]
