@@ -133,7 +133,7 @@ def _cmd_synth(args: argparse.Namespace) -> int:
     base = load_spec(args.spec)
     truth = synth(base, parse_effects(args.effect or [], base), args.sigma3, Path(args.out), Path(args.runs_dir),
                   parse_noise(args.noise), seed=args.seed, scale=args.scale, every=args.every, rng_seed=args.rng_seed,
-                  workers=args.workers, truth_path=Path(args.truth) if args.truth else None)
+                  workers=args.workers, truth_path=Path(args.truth) if args.truth else None, heights=args.height)
     for path in truth["files"]:
         print(f"measured: {path}")
     print(f"truth (not for diagnose): {args.truth or Path(args.out) / 'truth.json'} "
@@ -216,6 +216,9 @@ def _add_diagnose_parsers(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--spec", required=True, help="the truth spec (effects may also be set with --effect)")
     p.add_argument("--effect", action="append", metavar="NAME=VALUE", help="switch a library effect on")
     p.add_argument("--sigma3", type=float, nargs="+", required=True, help="confining pressures (Pa), one file each")
+    p.add_argument("--height", type=float, nargs="+", default=None, metavar="H",
+                   help="sample heights (m): one test per sigma3 and height (cross product); each file states "
+                        "its height; default: the spec's sample, no height stated")
     p.add_argument("--noise", default="q=1%,eps_v=1e-4,corr=0.01", help="q=<Pa|%%>,eps_v=<strain>,corr=<strain>")
     p.add_argument("--seed", type=int, default=None, help="packing seed of the truth (default: spec seed + 1000)")
     p.add_argument("--scale", type=float, default=1.26, help="sample size factor of the truth (other grain count)")
@@ -229,7 +232,7 @@ def _add_diagnose_parsers(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("diagnose", help="calibrate, find and add the missing effect, report the gap")
     p.add_argument("--spec", required=True, help="the base spec")
     p.add_argument("--measured", action="extend", nargs="+", required=True, metavar="FILE.csv",
-                   help="measured tests, one per confining pressure")
+                   help="measured tests, one file each (its sigma3 and, if stated, its sample height and diameter)")
     p.add_argument("--out", required=True)
     p.add_argument("--runs-dir", default="runs")
     p.add_argument("--seeds", type=int, default=2, help="packing seeds per model point (scatter estimate)")

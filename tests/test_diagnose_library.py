@@ -9,7 +9,8 @@ from orchestrator.diagnose.effects import LIBRARY, PLATEN_KEY, default_candidate
 from orchestrator.diagnose.observation import Curve
 from orchestrator.diagnose.parameters import base_parameters, get_path
 from orchestrator.diagnose.runs import Condition, Evaluator
-from orchestrator.diagnose.synth import Noise, parse_effects, parse_noise, truth_specs, write_measured
+from orchestrator.diagnose.synth import (Noise, parse_effects, parse_noise, synth_conditions, truth_specs,
+                                         write_measured)
 from orchestrator.diagnose.transforms import apparatus_compliance, membrane_restraint
 from orchestrator.errors import SpecError
 from orchestrator.measured import read_measured
@@ -119,6 +120,22 @@ def test_each_test_is_simulated_with_its_own_geometry(tmp_path):
     assert ev.sigma3 == [60e3, 60e3, 140e3]
 
 
+def test_synth_heights_make_the_cross_product_at_the_grain_size_and_scale():
+    base = load_spec(SMOKE)
+    specs = truth_specs(base, {"platen_friction": 0.3}, [60e3, 140e3], seed=base.seed + 1000, scale=1.26,
+                        heights=[0.024, 0.012])
+    assert [(s.stages.isotropic.sigma3, s.sample.height) for s in specs] == [
+        (60e3, pytest.approx(0.024 * 1.26)), (60e3, pytest.approx(0.012 * 1.26)),
+        (140e3, pytest.approx(0.024 * 1.26)), (140e3, pytest.approx(0.012 * 1.26))]
+    for s in specs:  # the same slenderness as the nominal test, the same grains, the truth's own scale
+        assert s.sample.diameter == pytest.approx(base.sample.diameter * 1.26)
+        assert s.particles == base.particles and s.contact.wall.platen_friction == 0.3
+    assert len({s.name for s in specs}) == 4
+    assert synth_conditions([60e3], None) == [(60e3, None)]
+    with pytest.raises(SpecError, match="--height"):
+        synth_conditions([60e3], [0.0])
+
+
 def test_synth_truth_specs_differ_in_seed_and_count():
     base = load_spec(SMOKE)
     specs = truth_specs(base, {"rolling_resistance": 0.04}, [60e3, 100e3], seed=base.seed + 1000, scale=1.1)
@@ -142,7 +159,9 @@ def test_synth_options_and_file_format(tmp_path):
     path = tmp_path / "s.csv"
     write_measured(path, curve, 80e3, 1.5e3, 2e-4, "test")
     m = read_measured(path)
-    assert m.confining_pressure == pytest.approx(80e3) and m.sigma3 is None
+    assert m.confining_pressure == pytest.approx(80e3) and m.sigma3 is None and m.height is None
+    write_measured(tmp_path / "h.csv", curve, 80e3, 1.5e3, 2e-4, "test", height=0.012)
+    assert read_measured(tmp_path / "h.csv").height == pytest.approx(0.012)
     np.testing.assert_allclose(m.q, curve.q, rtol=1e-6, atol=1e-3)
     np.testing.assert_allclose(m.q_err, 1.5e3) and np.testing.assert_allclose(m.eps_v_err, 2e-4)
     assert get_path({"a": {"b": 1}}, "a.b") == 1 and get_path({"a": {}}, "a.c") is None

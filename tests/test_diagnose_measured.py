@@ -92,3 +92,16 @@ def test_bad_geometry_comments_give_one_clear_line(tmp_path, text, expected):
     for part in expected:
         assert part in line, (part, line)
 
+
+def test_diagnose_stops_on_a_sample_smaller_than_its_grains(tmp_path, capsys):
+    runs = tmp_path / "runs"
+    tiny = _write(tmp_path, "# sigma3 = 100 kPa\n# height = 4 mm\neps_a [%], q [kPa]\n0, 0\n1, 5\n2, 7\n")
+    code = main(["diagnose", "--spec", str(SMOKE), "--measured", str(tiny), "--out", str(tmp_path / "o"),
+                 "--runs-dir", str(runs)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and str(tiny) in err[0] and "height = 4 mm" in err[0]
+    code = main(["synth", "--spec", str(SMOKE), "--sigma3", "1e5", "--height", "-0.01", "--out", str(tmp_path / "s"),
+                 "--runs-dir", str(runs)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and "--height" in err[0]
+    assert not runs.exists()

@@ -10,6 +10,13 @@ strain (exp(−|Δεa|/corr)) is added to q and εv. The files are in the measur
 ``q_err`` and ``eps_v_err``. The truth (spec, effects, seed, counts, noise) goes to a separate
 ``truth.json`` that ``ctt diagnose`` never reads.
 
+Heights (``--height``, m): without them every file is a test of the spec's sample and states no
+geometry (as before). With them, the tests are the cross product σ3 × height, and each file
+states its nominal height (``# height = 12 mm``, the model's scale). Only the height changes:
+the grain size, the diameter and everything else stay the spec's; the truth's sample is then
+scaled by ``--scale`` as always (height × scale, diameter × scale: the same slenderness H/D as
+the nominal test, twice the grains). Files are ``synth_060kPa_h12mm.csv``.
+
 Noise: ``q=1%`` (of each curve's peak q) or ``q=2000`` (Pa), ``eps_v=1e-4`` (strain),
 ``corr=0.01`` (correlation length in strain), comma-separated.
 """
@@ -95,9 +102,24 @@ def parse_effects(items: Sequence[str], base: Spec) -> dict[str, float]:
     return out
 
 
+def _mm(height: float) -> str:
+    return f"{height * 1e3:.4g}".replace(".", "p")
+
+
+def synth_conditions(sigma3: Sequence[float], heights: Optional[Sequence[float]] = None
+                    ) -> list[tuple[float, Optional[float]]]:
+    """The (σ3, nominal height or None) of every synthetic test: σ3 × heights, σ3 first."""
+    if not heights:
+        return [(float(s), None) for s in sigma3]
+    for h in heights:
+        if not (np.isfinite(h) and h > 0):
+            raise SpecError([f"ctt synth: --height {h:g}: allowed: positive sample heights in m"])
+    return [(float(s), float(h)) for s in sigma3 for h in heights]
+
+
 def truth_specs(base: Spec, effects: dict[str, float], sigma3: Sequence[float], seed: int,
-                scale: float) -> list[Spec]:
-    """The truth spec at each σ3 (validated; effects, seed and scale applied)."""
+                scale: float, heights: Optional[Sequence[float]] = None) -> list[Spec]:
+    """The truth spec of each test, σ3 × heights (validated; effects, seed, height and scale applied)."""
     data = spec_to_dict(base)
     data["seed"] = int(seed)
     data = set_path(data, "sample.diameter", base.sample.diameter * scale)
@@ -107,10 +129,15 @@ def truth_specs(base: Spec, effects: dict[str, float], sigma3: Sequence[float], 
         if effect.kind == "spec":
             data = effect.apply_spec(data, value, base)
     specs = []
-    for i, s in enumerate(sigma3):
+    for s, h in synth_conditions(sigma3, heights):
         member = set_path(data, "stages.isotropic.sigma3", float(s))
         member["name"] = f"synth-{base.name[:32]}-{int(round(s / 1e3))}kPa"
-        specs.append(parse_spec(member, f"ctt synth truth (sigma3 = {s:g} Pa)"))
+        where = f"sigma3 = {s:g} Pa"
+        if h is not None:
+            member = set_path(member, "sample.height", float(f"{h * scale:.9g}"))
+            member["name"] += f"-h{_mm(h)}mm"
+            where += f", height = {h:g} m"
+        specs.append(parse_spec(member, f"ctt synth truth ({where})"))
     return specs
 
 
@@ -122,10 +149,14 @@ def sample_curve(curve: Curve, every: int) -> Curve:
     return Curve(eps, curve.q[idx], None if curve.eps_v is None else curve.eps_v[idx])
 
 
-def write_measured(path: Path, curve: Curve, sigma3: float, q_err: float, v_err: float, note: str) -> None:
-    """One file in the measured-data format (%, kPa), uncertainty columns included."""
-    lines = [f"# {note}", f"# sigma3 = {sigma3 / 1e3:.6g} kPa",
-             "eps_a [%], q [kPa], eps_v [%], q_err [kPa], eps_v_err [%]"]
+def write_measured(path: Path, curve: Curve, sigma3: float, q_err: float, v_err: float, note: str,
+                   height: Optional[float] = None) -> None:
+    """One file in the measured-data format (%, kPa), uncertainty columns included (and the
+    sample height in mm when given)."""
+    lines = [f"# {note}", f"# sigma3 = {sigma3 / 1e3:.6g} kPa"]
+    if height is not None:
+        lines.append(f"# height = {height * 1e3:.6g} mm")
+    lines.append("eps_a [%], q [kPa], eps_v [%], q_err [kPa], eps_v_err [%]")
     for e, q, v in zip(curve.eps_a, curve.q, curve.eps_v):  # type: ignore[arg-type]
         lines.append(f"{100 * e:.6f}, {q / 1e3:.6f}, {100 * v:.6f}, {q_err / 1e3:.6f}, {100 * v_err:.6f}")
     path.write_text("\n".join(lines) + "\n")
@@ -133,42 +164,50 @@ def write_measured(path: Path, curve: Curve, sigma3: float, q_err: float, v_err:
 
 def synth(base: Spec, effects: dict[str, float], sigma3: Sequence[float], out: Path, runs_root: Path,
           noise: Noise = Noise(), seed: Optional[int] = None, scale: float = 1.26, every: int = 2,
-          rng_seed: int = 0, workers: Optional[int] = None, truth_path: Optional[Path] = None) -> dict:
-    """Run the truth, write one measured file per σ3 and the separate truth file; returns the truth."""
+          rng_seed: int = 0, workers: Optional[int] = None, truth_path: Optional[Path] = None,
+          heights: Optional[Sequence[float]] = None) -> dict:
+    """Run the truth, write one measured file per test (σ3, or σ3 × heights) and the separate
+    truth file; returns the truth."""
     if not sigma3:
         raise SpecError(["ctt synth: --sigma3: no value; allowed: one or more confining pressures in Pa"])
     if not 0.5 <= scale <= 2.0:
         raise SpecError([f"ctt synth: --scale = {scale:g}: allowed: 0.5 to 2"])
     seed = base.seed + 1000 if seed is None else seed
-    specs = truth_specs(base, effects, sigma3, seed, scale)
+    conditions = synth_conditions(sigma3, heights)
+    specs = truth_specs(base, effects, sigma3, seed, scale, heights)
     series = Series(f"synth-{base.name[:40]}", "ctt synth", {}, "product",
-                    [Member(i + 1, {"sigma3": s}, spec) for i, (s, spec) in enumerate(zip(sigma3, specs))])
+                    [Member(i + 1, {"sigma3": s} | ({} if h is None else {"height": h}), spec)
+                     for i, ((s, h), spec) in enumerate(zip(conditions, specs))])
     record_dir = run_series(series, Path(runs_root), workers=workers, quiet=True)
     record = json.loads((record_dir / "series.json").read_text())
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     rng = np.random.default_rng(rng_seed)
     files, counts = [], []
-    for s, member in zip(sigma3, record["members"]):
+    for (s, h), spec, member in zip(conditions, specs, record["members"]):
         if member["state"] != "finished":
-            raise CttError(f"ctt synth: the truth run at sigma3 = {s:g} Pa failed: {member.get('reason')}")
+            raise CttError(f"ctt synth: the truth run at sigma3 = {s:g} Pa"
+                           + ("" if h is None else f", height = {h:g} m") + f" failed: {member.get('reason')}")
         run_dir = Path(member["run_dir"])
         curve = read_curve(run_dir)
         for name, value in effects.items():
             if LIBRARY[name].kind == "transform":
-                curve = LIBRARY[name].apply_curve(curve, value, specs[0])
+                curve = LIBRARY[name].apply_curve(curve, value, spec)
         curve = sample_curve(curve, every)
         q_sigma = noise.q_sigma(float(np.max(curve.q)))
         q = curve.q + correlated_noise(curve.eps_a, q_sigma, noise.corr, rng)
         v = curve.eps_v + correlated_noise(curve.eps_a, noise.eps_v, noise.corr, rng)  # type: ignore[operator]
-        path = out / f"synth_{int(round(s / 1e3)):03d}kPa.csv"
+        path = out / (f"synth_{int(round(s / 1e3)):03d}kPa" + ("" if h is None else f"_h{_mm(h)}mm") + ".csv")
         write_measured(path, Curve(curve.eps_a, q, v), s, q_sigma, noise.eps_v,
-                       "ctt synth: hidden-effect test data (the truth is stored apart; ctt diagnose never reads it)")
+                       "ctt synth: hidden-effect test data (the truth is stored apart; ctt diagnose never reads it)",
+                       height=h)
         files.append(str(path))
         plan = json.loads((run_dir / "plan.json").read_text())
         counts.append(plan.get("n_particles"))
     truth = {"note": "the truth behind the synthetic measured files; ctt diagnose never reads this file",
              "effects": effects, "seed": seed, "scale": scale, "particle_counts": counts, "sigma3": list(sigma3),
+             **({"heights": list(heights), "tests": [{"sigma3": s, "height": h} for s, h in conditions]}
+                if heights else {}),
              "noise": asdict(noise), "rng_seed": rng_seed, "files": files, "base_name": base.name,
              "base_seed": base.seed, "truth_spec": spec_to_dict(specs[0]),
              "run_dirs": [m["run_dir"] for m in record["members"]]}
