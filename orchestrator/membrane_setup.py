@@ -14,7 +14,13 @@ membrane is the same in LIGGGHTS and in YADE:
 - bonds between lattice neighbours with normal stiffness ``bond_kn`` (and ``bond_ks`` where the
   engine has a shear spring), breaking at the force strength × π r_m² (the strength is a stress
   over the sphere's cross-section, seed 000 Table 2);
-- grain-membrane contacts: frictionless, undamped, with the spec's wall stiffness.
+- grain-membrane contacts: frictionless, undamped, with the spec's wall stiffness;
+- while the membrane settles before shear (seed 000 §3d), and only then, a viscous drag
+  F = -b v on the free membrane spheres, b = 2 ζ sqrt(k_w m_m) with ζ the grains' damping ratio
+  and k_w the grain-membrane contact stiffness: the membrane spheres, heavy after mass scaling
+  (at seed 000's scale the membrane outweighs the sample four times), would otherwise ring on
+  their undamped contacts. It is removed before shear, so the membrane's own forces in shear
+  carry no drag.
 
 ``bond_types`` classifies the bonds by their shape on the lattice (horizontal chord, axial
 rise): an engine that can only hold one rest length per bond type (LIGGGHTS' harmonic bonds)
@@ -53,6 +59,8 @@ class MembraneSetup:
     contact_kn: float
     contact_ks: float
     equilibration_tolerance: float
+    #: viscous drag on the free spheres while the membrane settles, removed before shear (kg/s)
+    equilibration_drag: float
     #: per bond type: (horizontal chord, axial rise) on the nominal lattice (m)
     bond_types: list[tuple[float, float]]
     #: (M,) the bond type index (0-based) of every bond
@@ -82,6 +90,7 @@ class MembraneSetup:
             "bond_kn": self.bond_kn, "bond_ks": self.bond_ks, "bond_force": self.bond_force,
             "contact_kn": self.contact_kn, "contact_ks": self.contact_ks,
             "equilibration_tolerance": self.equilibration_tolerance,
+            "equilibration_drag": self.equilibration_drag,
             "theta": theta.tolist(), "zeta": np.clip(zeta, 0.0, 1.0).tolist(), "end": self.end.tolist(),
             "bonds": lat.bonds.tolist(), "triangles": lat.triangles.tolist(),
             "bond_types": [list(t) for t in self.bond_types], "bond_type_of": self.bond_type_of.tolist(),
@@ -120,9 +129,13 @@ def membrane_setup(spec: Spec, plan: Plan) -> MembraneSetup | None:
     k_w = plan.kn[-1] if plan.kn else plan.stiffness_ref
     k_ws = plan.kt[-1] if plan.kt else plan.stiffness_ref
     types, of = _bond_shapes(lattice)
+    density = spec.particles.density * scale
+    sphere_mass = density * math.pi / 6 * d**3
+    drag = 2.0 * spec.contact.damping.critical_ratio() * math.sqrt(k_w * sphere_mass)
     return MembraneSetup(
-        lattice=lattice, density=spec.particles.density * scale, mass_scale=scale,
+        lattice=lattice, density=density, mass_scale=scale,
         bond_kn=b.bond_kn, bond_ks=b.bond_ks, bond_force=b.bond_strength * math.pi * (d / 2) ** 2,
         contact_kn=k_w, contact_ks=k_ws, equilibration_tolerance=b.equilibration_tolerance,
+        equilibration_drag=drag,
         bond_types=types, bond_type_of=of,
     )

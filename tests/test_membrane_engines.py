@@ -20,10 +20,10 @@ from .conftest import ENGINE_MARKS, ROOT
 
 MEMBRANE = ROOT / "configs" / "smoke_membrane.yaml"
 #: Bond strengths (Pa) that break a few bonds of the smoke membrane without tearing it open. The
-#: largest bond tension of the intact smoke membrane is about 0.16 N in LIGGGHTS (0.188 N breaks
-#: 3 bonds; 0.157 N tears the membrane and a grain escapes); YADE's lattice, 1.5 times stiffer
-#: in-plane (shear springs), breaks bonds at 0.137 N but none at 0.188 N.
-WEAK_BONDS = {"liggghts": 2.4e5, "yade": 1.75e5}
+#: largest bond tension of the intact smoke membrane in LIGGGHTS is 0.18 N up to 10 % strain
+#: (2.25e5 Pa, 0.175 N: a few bonds break; 1.9e5 Pa, 0.148 N: the membrane tears and a grain
+#: escapes); YADE's lattice, 1.5 times stiffer in-plane (shear springs), breaks bonds at 0.137 N.
+WEAK_BONDS = {"liggghts": 2.25e5, "yade": 1.75e5}
 ENGINES = [pytest.param(e, marks=[m, pytest.mark.solver]) for e, m in ENGINE_MARKS.items()]
 
 
@@ -108,10 +108,11 @@ def test_membrane_bulges_and_transmits_the_cell_pressure(membrane_run):
     middle = last.iloc[len(last) // 2]["radius"]
     assert middle > last.iloc[1]["radius"] and middle > last.iloc[-2]["radius"]  # barrel shape
     # the pressure the free membrane transmits to the grains: within 5 % of sigma3 in LIGGGHTS; YADE's
-    # lattice (shear springs: 1.5 times stiffer in-plane) adds more hoop tension as it bulges (README)
+    # lattice (shear springs: 1.5 times stiffer in-plane) adds a little more hoop tension as it
+    # bulges (measured 1.046 and 1.052 sigma3; README)
     own = pd.read_csv(membrane_run.path / "membrane.csv")
     engine = json.loads((membrane_run.path / "status.json").read_text())["engine"]
-    tolerance = {"liggghts": 0.05, "yade": 0.15}[engine]
+    tolerance = {"liggghts": 0.05, "yade": 0.08}[engine]
     assert own["transmitted_pressure"].mean() == pytest.approx(1.0e5, rel=tolerance)
 
 
@@ -128,8 +129,10 @@ def test_membrane_axial_force_follows_compression_shell_theory(membrane_run):
     radius = float(re.search(r"CTT_MEMBRANE_INSTALLED R (\S+)", stdout).group(1)) + 0.5 * record["diameter"]
     slope = np.polyfit(own["eps_a"], own["axial_force"], 1)[0]
     assert slope == pytest.approx(2 * math.pi * radius * modulus, rel=0.25)
-    # the grains' load on the end rows (fixed to the platens) is sample load, counted in sigma_a
-    assert (own["grain_force_top_row"].iloc[1:] > 0).all() and (own["grain_force_bottom_row"].iloc[1:] > 0).all()
+    # the grains' load on the end rows (fixed to the platens) is sample load, counted in sigma_a: the
+    # grains can only push the rows towards the platens (compressive contacts, the platen behind)
+    for column in ("grain_force_top_row", "grain_force_bottom_row"):
+        assert (own[column] >= -1e-9).all() and own[column].mean() > 0.1
 
 
 @pytest.mark.solver

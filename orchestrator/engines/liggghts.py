@@ -116,7 +116,7 @@ def membrane_deck(membrane: MembraneSetup, plan: Plan, n_grains: int) -> dict[st
         "bond_k": membrane.bond_kn / 2, "bond_force": membrane.bond_force,
         "bond_types": [(PARK_FACTOR * chord, rise) for chord, rise in membrane.bond_types],
         "pressure_coefficient": plan.sigma3 * 2 * math.sin(math.pi / lat.n_around),
-        "tolerance": membrane.equilibration_tolerance,
+        "tolerance": membrane.equilibration_tolerance, "drag": membrane.equilibration_drag,
     }
 
 
