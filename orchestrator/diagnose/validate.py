@@ -44,6 +44,7 @@ class Case:
     effects: dict[str, float]
     exclude: list[str] = field(default_factory=list)
     seed_offset: int = 1000
+    heights: Optional[list[float]] = None  # sample heights (m) of the tests, σ3 × heights; None: the spec's
 
     @property
     def kind(self) -> str:
@@ -64,6 +65,10 @@ def cases(base_spec, quick: bool = False) -> list[Case]:
             out.append(Case(f"{name}-{level}", {name: value}))
     out.append(Case("rolling-not-in-library", {"rolling_resistance": 0.08}, exclude=["rolling_resistance"]))
     out.append(Case("membrane-not-in-library", {"membrane_restraint": 1200.0}, exclude=["membrane_restraint"]))
+    if LIBRARY["platen_friction"].available(base_spec) is None:
+        heights = [base_spec.sample.height, base_spec.sample.height / 2]  # H/D = 2 and 1 on the smoke sample
+        out.append(Case("null-two-heights", {}, heights=heights))
+        out.append(Case("platen_friction-two-heights", {"platen_friction": 0.5}, heights=heights))
     return out
 
 
@@ -96,7 +101,7 @@ def run_matrix(spec_path: Path, out: Path, sigma3: list[float], quick: bool = Fa
         start = time.perf_counter()
         data = out / case.label / "data"
         truth = synth(base, case.effects, sigma3, data, runs, Noise(), seed=base.seed + case.seed_offset,
-                      workers=workers, truth_path=out / case.label / "truth.json")
+                      workers=workers, truth_path=out / case.label / "truth.json", heights=case.heights)
         t_synth = time.perf_counter() - start
         result = diagnose(base, truth["files"], runs, Options(exclude=case.exclude, workers=workers))
         record = write_report(result, out / case.label / "diagnosis")
@@ -104,7 +109,9 @@ def run_matrix(spec_path: Path, out: Path, sigma3: list[float], quick: bool = Fa
         rows.append({
             "case": case.label, "kind": case.kind,
             "true": ", ".join(f"{k}={v:g}" for k, v in case.effects.items()) or "none",
-            "excluded": ", ".join(case.exclude), "named": ", ".join(record["named_effects"]) or "none",
+            "excluded": ", ".join(case.exclude),
+            "heights_mm": ", ".join(f"{1e3 * h:g}" for h in case.heights) if case.heights else "",
+            "named": ", ".join(record["named_effects"]) or "none",
             "verdict": record["verdict"], "confidence": record["confidence"], "outcome": outcome(case, record),
             "rms_q_base_kPa": gaps["base"]["all"] / 1e3, "rms_q_final_kPa": gaps["final"]["all"] / 1e3,
             "q_gap_shrink": record["gaps"]["q_gap_shrink_vs_calibrated"] if record["verdict"] == "effect" else 0.0,
