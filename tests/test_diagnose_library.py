@@ -165,3 +165,14 @@ def test_synth_options_and_file_format(tmp_path):
     np.testing.assert_allclose(m.q, curve.q, rtol=1e-6, atol=1e-3)
     np.testing.assert_allclose(m.q_err, 1.5e3) and np.testing.assert_allclose(m.eps_v_err, 2e-4)
     assert get_path({"a": {"b": 1}}, "a.b") == 1 and get_path({"a": {}}, "a.c") is None
+
+
+def test_validation_matrix_has_the_two_height_platen_cases():
+    from orchestrator.diagnose.validate import cases
+
+    base = load_spec(SMOKE)
+    by_label = {c.label: c for c in cases(base)}
+    for label in ("platen_friction-two-heights", "null-two-heights"):
+        assert by_label[label].heights == [base.sample.height, base.sample.height / 2]  # H/D = 2 and 1
+    assert by_label["platen_friction-two-heights"].effects == {"platen_friction": 0.5}
+    assert by_label["null-a"].heights is None
