@@ -165,32 +165,9 @@ def _parse_header(path: Path, lineno: int, cells: list[str]) -> list[tuple[str, 
     return columns
 
 
-def _comment_sigma3(path: Path, text: str) -> Optional[float]:
-    """σ3 (Pa) from the first comment line that states it, with its unit (required)."""
-    for lineno, line in enumerate(text.splitlines(), start=1):
-        if not line.lstrip().startswith("#"):
-            continue
-        match = _SIGMA3_COMMENT.search(line)
-        if not match:
-            continue
-        unit = match.group(3)
-        if unit not in STRESS_UNITS:
-            shown = f"[{unit}]" if unit else "no unit"
-            raise MeasuredDataError(f"{path}: line {lineno}: sigma3 comment {match.group(0).strip()!r} has {shown}; "
-                                    f"allowed: a value with its unit, e.g. '# sigma3 = 100 kPa' "
-                                    f"({', '.join(STRESS_UNITS)})")
-        value = float(match.group(1)) * STRESS_UNITS[unit]
-        if value <= 0:
-            raise MeasuredDataError(f"{path}: line {lineno}: sigma3 = {match.group(1)} {unit}; "
-                                    f"allowed: a positive confining pressure")
-        return value
-    return None
-
-
-def _comment_length(path: Path, text: str, name: str) -> Optional[float]:
-    """The sample's height or diameter (m) from the first comment line that states it, with its
-    unit (required)."""
-    pattern = _LENGTH_COMMENT[name]
+def _comment_value(path: Path, text: str, pattern: re.Pattern, name: str, units: dict[str, float],
+                   example: str, positive: str) -> Optional[float]:
+    """The first comment line's value of a quantity (SI), its unit required: '# name = value unit'."""
     for lineno, line in enumerate(text.splitlines(), start=1):
         if not line.lstrip().startswith("#"):
             continue
@@ -198,17 +175,29 @@ def _comment_length(path: Path, text: str, name: str) -> Optional[float]:
         if not match:
             continue
         unit = match.group(3)
-        if unit not in LENGTH_UNITS:
+        if unit not in units:
             shown = f"[{unit}]" if unit else "no unit"
             raise MeasuredDataError(f"{path}: line {lineno}: {name} comment {match.group(0).strip(' ,;(')!r} has "
-                                    f"{shown}; allowed: a value with its unit, e.g. '# {name} = 12 mm' "
-                                    f"({', '.join(LENGTH_UNITS)})")
-        value = float(match.group(1)) * LENGTH_UNITS[unit]
+                                    f"{shown}; allowed: a value with its unit, e.g. '# {example}' "
+                                    f"({', '.join(units)})")
+        value = float(match.group(1)) * units[unit]
         if not value > 0:
-            raise MeasuredDataError(f"{path}: line {lineno}: {name} = {match.group(1)} {unit}; "
-                                    f"allowed: a positive sample {name}")
+            raise MeasuredDataError(f"{path}: line {lineno}: {name} = {match.group(1)} {unit}; allowed: {positive}")
         return value
     return None
+
+
+def _comment_sigma3(path: Path, text: str) -> Optional[float]:
+    """σ3 (Pa) from the first comment line that states it, with its unit (required)."""
+    return _comment_value(path, text, _SIGMA3_COMMENT, "sigma3", STRESS_UNITS, "sigma3 = 100 kPa",
+                          "a positive confining pressure")
+
+
+def _comment_length(path: Path, text: str, name: str) -> Optional[float]:
+    """The sample's height or diameter (m) from the first comment line that states it, with its
+    unit (required)."""
+    return _comment_value(path, text, _LENGTH_COMMENT[name], name, LENGTH_UNITS, f"{name} = 12 mm",
+                          f"a positive sample {name}")
 
 
 def require_sigma3(data: MeasuredData) -> float:
