@@ -182,7 +182,11 @@ class Sampler(object):
             store.append(value)
             if len(store) > self.window:
                 del store[0]
-        if self.servo:
+        if self.servo == "symmetric":  # both platens by the mean error: no axial drift (membrane stage)
+            v = clamp(P["platen_gain"] * (0.5 * (self.mean(self.top) + self.mean(self.bot)) - SIGMA3),
+                      P["max_wall_speed"])
+            set_platen_velocity(v, -v)
+        elif self.servo:
             set_platen_velocity(clamp(P["platen_gain"] * (self.mean(self.top) - SIGMA3), P["max_wall_speed"]),
                                 -clamp(P["platen_gain"] * (self.mean(self.bot) - SIGMA3), P["max_wall_speed"]))
 
@@ -230,6 +234,7 @@ class MembraneBoundary(object):
 
     def __init__(self):
         self.ids = []
+        self.id_set = set()
         self.triangles = None
         self.pressure_force_free = 0.0
         self.inner_radius = 0.0  # refreshed by update(), once per control interval
@@ -254,6 +259,7 @@ class MembraneBoundary(object):
             if end:
                 body.state.blockedDOFs = "xyzXYZ"
             self.ids.append(O.bodies.append(body))
+        self.id_set = set(self.ids)
         for end, body in zip(M["end"], self.ids):
             (self.top_row if end > 0 else self.bottom_row if end < 0 else []).append(body)
         for i, j in M["bonds"]:
@@ -285,10 +291,11 @@ class MembraneBoundary(object):
 
         # the cell pressure acts on the membrane's inner surface (where it meets the grains):
         # the triangles of the centres moved inward by d/2, so the grains feel sigma3 itself
-        pos = self.positions()
-        rho = np.hypot(pos[:, 0], pos[:, 1])[:, None]
+        centres = self.positions()
+        rho = np.hypot(centres[:, 0], centres[:, 1])[:, None]
         self.inner_radius = float(rho.mean()) - 0.5 * P["membrane"]["diameter"]
-        pos[:, :2] -= 0.5 * P["membrane"]["diameter"] * pos[:, :2] / rho
+        pos = centres.copy()
+        pos[:, :2] -= 0.5 * P["membrane"]["diameter"] * centres[:, :2] / rho
         t = self.triangles
         doubled_area_normals = np.cross(pos[t[:, 1]] - pos[t[:, 0]], pos[t[:, 2]] - pos[t[:, 0]])
         nodal = np.zeros_like(pos)
@@ -296,7 +303,7 @@ class MembraneBoundary(object):
             np.add.at(nodal, t[:, k], doubled_area_normals)
         nodal *= -SIGMA3 / 6.0  # (2 A n) / 2 per triangle, a third to each vertex, inward
         free = np.array(P["membrane"]["end"]) == 0
-        radial = -(nodal[:, 0] * pos[:, 0] + nodal[:, 1] * pos[:, 1]) / rho[:, 0]
+        radial = -(nodal[:, 0] * centres[:, 0] + nodal[:, 1] * centres[:, 1]) / rho[:, 0]  # along the unit radius
         self.pressure_force_free = float(radial[free].sum())  # inward radial load on the free rows
         for body, f in zip(self.ids, nodal):
             O.forces.setPermF(body, Vector3(float(f[0]), float(f[1]), float(f[2])))
@@ -329,12 +336,26 @@ class MembraneBoundary(object):
             return 0.0
         return SIGMA3 * self.grain_force(free_only=True) / self.pressure_force_free
 
-    def axial_force(self):
-        """Axial force the membrane carries between the platens (N, compression positive): a
-        compressed membrane pushes its top row up and its bottom row down."""
-        top = sum(O.forces.f(i)[2] for i in self.top_row)
-        bottom = -sum(O.forces.f(i)[2] for i in self.bottom_row)
-        return 0.5 * (top + bottom)
+    def end_row_forces(self):
+        """The axial forces on the rows fixed to the platens (N, compression positive: pushing
+        the top row up, the bottom row down), split by what exerts them: (the membrane's own
+        axial force, through its bonds, mean of both ends; the grains' force on the top row; the
+        grains' force on the bottom row). The grains' part is sample load on the platens."""
+        bonds, grains = [0.0, 0.0], [0.0, 0.0]
+        for side, rows in enumerate((self.top_row, self.bottom_row)):
+            sign = 1.0 if side == 0 else -1.0
+            for body in rows:
+                for inter in O.bodies[body].intrs():
+                    if not inter.isReal:
+                        continue
+                    other = inter.id1 if inter.id2 == body else inter.id2
+                    f = inter.phys.normalForce + inter.phys.shearForce  # on id2
+                    fz = sign * (f[2] if inter.id2 == body else -f[2])
+                    if other < N:
+                        grains[side] += fz
+                    elif other in self.id_set:
+                        bonds[side] += fz
+        return 0.5 * (bonds[0] + bonds[1]), grains[0], grains[1]
 
     def intact_bonds(self):
         count = 0
@@ -511,7 +532,16 @@ def membrane_stage():
     grains converge to the cell pressure while the platen servo holds sigma3."""
     say("CTT_STAGE membrane")
     MEMBRANE.install()
-    SAMPLER.servo = True
+    # viscous drag on the free membrane while it settles, removed before shear (membrane_setup.py):
+    # LinearDragEngine applies F = -6 pi nu r v, so nu = b / (6 pi r)
+    M = P["membrane"]
+    free = [body for body, end in zip(MEMBRANE.ids, M["end"]) if not end]
+    drag = LinearDragEngine(ids=free, nu=M["equilibration_drag"] / (6 * math.pi * 0.5 * M["diameter"]),
+                            label="membrane_drag")
+    engines = O.engines
+    at = [i for i, engine in enumerate(engines) if isinstance(engine, NewtonIntegrator)][0]
+    O.engines = engines[:at] + [drag] + engines[at:]  # forces are summed before the integrator
+    SAMPLER.servo = "symmetric"  # the drag resists an axial drift, which independent servos can sustain
     tol = P["membrane"]["equilibration_tolerance"]
     settled = False
     for _ in range(P["iso_max_chunks"]):
@@ -519,12 +549,14 @@ def membrane_stage():
         MEMBRANE.update()
         sigma_r = MEMBRANE.transmitted_pressure()
         platens = (SAMPLER.mean(SAMPLER.top), SAMPLER.mean(SAMPLER.bot))
-        if abs(sigma_r / SIGMA3 - 1) < tol and all(abs(s / SIGMA3 - 1) < P["iso_tolerance"] for s in platens):
+        # the symmetric servo holds the platens' mean stress; the two differ by what the end rows carry
+        if abs(sigma_r / SIGMA3 - 1) < tol and abs(0.5 * sum(platens) / SIGMA3 - 1) < P["iso_tolerance"]:
             settled = True
             break
     if not settled:
         say("CTT_WARNING membrane stage reached max_steps without the radial stress converging")
     SAMPLER.servo = False
+    O.engines = [engine for engine in O.engines if engine.label != "membrane_drag"]
     say("CTT_MEMBRANE_DONE sr %.9g bonds %d of %d" % (sigma_r, MEMBRANE.intact_bonds(), len(P["membrane"]["bonds"])))
 
 
@@ -539,7 +571,8 @@ def shear():
     membrane = open("membrane.dump", "w") if MEMBRANE.ids else None
     membrane_table = open("table_membrane.txt", "w", buffering=1) if MEMBRANE.ids else None
     if membrane_table:
-        membrane_table.write("step axial_force radial_force transmitted_pressure intact_bonds\n")
+        membrane_table.write("step axial_force grain_force_top_row grain_force_bottom_row radial_force "
+                             "transmitted_pressure intact_bonds\n")
 
     def outputs(start=False):
         if start or O.iter % P["output_steps"] == 0:
@@ -547,9 +580,9 @@ def shear():
             write_contacts(forces, full=False)
             if membrane:
                 write_membrane(membrane)
-                membrane_table.write("%d %.15g %.15g %.15g %d\n" % (
-                    O.iter, MEMBRANE.axial_force(), radial_force(), MEMBRANE.transmitted_pressure(),
-                    MEMBRANE.intact_bonds()))
+                membrane_table.write("%d %.15g %.15g %.15g %.15g %.15g %d\n" % (
+                    (O.iter,) + MEMBRANE.end_row_forces() + (radial_force(), MEMBRANE.transmitted_pressure(),
+                                                             MEMBRANE.intact_bonds())))
         if start or O.iter % P["snapshot_steps"] == 0:
             write_contacts(contacts, full=True)
             write_particles(particles)
