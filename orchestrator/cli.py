@@ -253,8 +253,9 @@ def _add_diagnose_parsers(sub: argparse._SubParsersAction) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    if threading.current_thread() is threading.main_thread():
-        signal.signal(signal.SIGTERM, raise_terminated)  # a killed ctt stops its solver, status says why
+    in_main_thread = threading.current_thread() is threading.main_thread()
+    if in_main_thread:  # a killed ctt stops its solver, status says why (restored on return)
+        previous = signal.signal(signal.SIGTERM, raise_terminated)
     try:
         return args.func(args)
     except SpecError as exc:
@@ -269,6 +270,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"ctt: {'terminated' if terminated else 'interrupted'}; the run directory keeps its files "
               "and status", file=sys.stderr)
         return 143 if terminated else 130
+    finally:
+        if in_main_thread:
+            signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":

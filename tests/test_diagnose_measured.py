@@ -38,6 +38,11 @@ def test_sigma3_from_a_comment_and_uncertainty_columns(tmp_path):
     ("eps_a [%], q [kPa], q_err [kPa]\n0, 0, 1\n1, 5, -1\n", ["line 3, column q_err", "negative uncertainty"]),
     ("eps_a [%], q [kPa], eps_v_err [%]\n0, 0, 1\n1, 5, 1\n", ["column eps_v_err", "without its column eps_v"]),
     ("eps_a [%], q [kPa], q_err\n0, 0, 1\n1, 5, 1\n", ["column 3 'q_err'", "no unit in [brackets]"]),
+    # the sample's geometry comments
+    ("# height = 12\neps_a [%], q [kPa]\n0, 0\n1, 5\n", ["line 1", "height comment", "no unit", "mm"]),
+    ("# height = 12 in\neps_a [%], q [kPa]\n0, 0\n1, 5\n", ["[in]", "allowed", "m, cm, mm"]),
+    ("# x\n# diameter = -5 mm\neps_a [%], q [kPa]\n0, 0\n1, 5\n", ["line 2", "positive sample diameter"]),
+    ("# height = 0 m\neps_a [%], q [kPa]\n0, 0\n1, 5\n", ["positive sample height"]),
 ])
 def test_bad_files_give_one_clear_line(tmp_path, text, expected):
     path = _write(tmp_path, text)
@@ -75,22 +80,6 @@ def test_sample_height_and_diameter_from_comments(tmp_path):
     assert m.height == pytest.approx(0.012) and m.diameter == pytest.approx(0.012)  # not the grain diameter
     plain = read_measured(_write(tmp_path, "# sigma3 = 60 kPa\neps_a [%], q [kPa]\n0, 0\n1, 5\n", "p.csv"))
     assert plain.height is None and plain.diameter is None  # the base spec's geometry
-
-
-@pytest.mark.parametrize("text,expected", [
-    ("# height = 12\neps_a [%], q [kPa]\n0, 0\n1, 5\n", ["line 1", "height comment", "no unit", "mm"]),
-    ("# height = 12 in\neps_a [%], q [kPa]\n0, 0\n1, 5\n", ["[in]", "allowed", "m, cm, mm"]),
-    ("# x\n# diameter = -5 mm\neps_a [%], q [kPa]\n0, 0\n1, 5\n", ["line 2", "positive sample diameter"]),
-    ("# height = 0 m\neps_a [%], q [kPa]\n0, 0\n1, 5\n", ["positive sample height"]),
-])
-def test_bad_geometry_comments_give_one_clear_line(tmp_path, text, expected):
-    path = _write(tmp_path, text)
-    with pytest.raises(MeasuredDataError) as info:
-        read_measured(path)
-    line = info.value.lines[0]
-    assert len(info.value.lines) == 1 and line.startswith(f"{path}: ")
-    for part in expected:
-        assert part in line, (part, line)
 
 
 def test_diagnose_stops_on_a_sample_smaller_than_its_grains(tmp_path, capsys):

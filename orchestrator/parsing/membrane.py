@@ -131,7 +131,7 @@ def membrane_forces(run_dir: Path) -> pd.DataFrame:
     YADE splits the end rows' forces in-process. LIGGGHTS' table has the end rows' total axial
     force; the grains' part comes from the contact dump and is taken off here."""
     own = read_membrane_table(run_dir)
-    if "radial_force" in own.columns:
+    if "radial_force" in own.columns:  # YADE
         return own
     own = own.merge(measured_membrane_forces(run_dir), on="step", how="inner")
     own["axial_force"] -= 0.5 * (own["grain_force_top_row"] + own["grain_force_bottom_row"])
@@ -152,8 +152,8 @@ def _applied_radial_load(inner_rho: np.ndarray, n_around: int, row_rise: float, 
     return sigma3 * 2.0 * math.sin(math.pi / n_around) * inner_rho * row_rise
 
 
-def measured_membrane_forces(run_dir: Path) -> pd.DataFrame | None:
-    """Per dumped step of a LIGGGHTS membrane run (None for YADE, which measures in-process):
+def measured_membrane_forces(run_dir: Path) -> pd.DataFrame:
+    """Per dumped step of a LIGGGHTS membrane run (YADE measures these in-process):
 
     - ``radial_force``: the grains' outward radial force on all membrane spheres (N), from the
       grain-membrane contacts of contact_forces.dump;
@@ -169,8 +169,6 @@ def measured_membrane_forces(run_dir: Path) -> pd.DataFrame | None:
     Parsing a run needs these twice (σr of the table, membrane.csv): they are computed once per
     content of the files they come from."""
     run_dir = Path(run_dir)
-    if "radial_force" in read_membrane_table(run_dir).columns:
-        return None
     files = [run_dir / name for name in (MEMBRANE_JSON, "plan.json", "table_shear.txt", "contact_forces.dump",
                                          MEMBRANE_DUMP)]
     return _measured_forces(str(run_dir), tuple(_stamp(f) for f in files)).copy()
