@@ -149,7 +149,7 @@ def _cmd_diagnose(args: argparse.Namespace) -> int:
     options = Options(seeds=args.seeds, iterations=args.iterations, refit_iterations=args.refit_iterations,
                       top=args.top, effects=args.effects, exclude=args.exclude or (),
                       include_expensive=args.include_expensive, bic_threshold=args.bic_threshold,
-                      pairs=args.pairs, confirm_seeds=args.confirm_seeds,
+                      pairs=args.pairs, confirm_seeds=args.confirm_seeds, max_seeds=args.max_seeds,
                       workers=args.workers, dask=args.dask, timeout=args.timeout)
     result = diagnose(load_spec(args.spec), args.measured, Path(args.runs_dir), options)
     for line in cli_lines(write_report(result, Path(args.out))):
@@ -244,6 +244,9 @@ def _add_diagnose_parsers(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--include-expensive", action="store_true", help="also the expensive effects (membrane)")
     p.add_argument("--bic-threshold", type=float, default=6.0)
     p.add_argument("--confirm-seeds", type=int, default=2, help="fresh seeds for the final decisions")
+    p.add_argument("--max-seeds", type=int, default=10,
+                   help="a decision that fails only the DEM-noise margin may add fresh seeds up to this many "
+                        "per point (0: never)")
     p.add_argument("--pairs", action="store_true", help="also refit the two best accepted effects together")
     p.add_argument("--workers", type=int, default=None)
     p.add_argument("--dask", metavar="ADDRESS", default=None)

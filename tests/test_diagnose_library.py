@@ -168,11 +168,20 @@ def test_synth_options_and_file_format(tmp_path):
 
 
 def test_validation_matrix_has_the_two_height_platen_cases():
-    from orchestrator.diagnose.validate import cases
+    """End-platen friction is hidden on two heights (H/D = 2 and 1) with finer grains, at two
+    strengths; a null case shares the design; no single-height platen case (unidentifiable)."""
+    from orchestrator.diagnose.validate import FINE_GRAIN_FACTOR, cases
+    from orchestrator.specio import rebuild
 
     base = load_spec(SMOKE)
     by_label = {c.label: c for c in cases(base)}
-    for label in ("platen_friction-two-heights", "null-two-heights"):
-        assert by_label[label].heights == [base.sample.height, base.sample.height / 2]  # H/D = 2 and 1
-    assert by_label["platen_friction-two-heights"].effects == {"platen_friction": 0.5}
-    assert by_label["null-a"].heights is None
+    two = ["null-two-heights", "platen_friction-weak-two-heights", "platen_friction-strong-two-heights"]
+    for label in two:
+        case = by_label[label]
+        assert case.heights == [base.sample.height, base.sample.height / 2]
+        fine = rebuild(base, case.base_update)
+        assert fine.particles.psd[0].diameter == pytest.approx(FINE_GRAIN_FACTOR * base.particles.psd[0].diameter)
+    assert by_label["platen_friction-weak-two-heights"].effects["platen_friction"] < \
+        by_label["platen_friction-strong-two-heights"].effects["platen_friction"]
+    assert not any(c.effects.get("platen_friction") and not c.heights for c in by_label.values())
+    assert by_label["null-a"].heights is None and not by_label["null-a"].base_update

@@ -147,3 +147,51 @@ def test_chi2_noise_variance_matches_simulation():
     samples = [float(np.sum((b + s * rng.normal(size=n)) ** 2)) for _ in range(4000)]
     predicted = chi2_noise_var(noise, b, k)
     assert np.var(samples) == pytest.approx(predicted, rel=0.15)
+
+
+def test_paired_delta_chi2_noise_matches_simulation_and_is_smaller_on_common_packings():
+    """Two model points run on the same seeds: their noise is correlated (c), and the variance of
+    Δχ² follows delta_chi2_noise_var; at c = 0 it is the sum of the two χ² variances."""
+    from orchestrator.diagnose.noise import NoiseModel, chi2_noise_var, delta_chi2_noise_var, paired_correlation
+
+    rng = np.random.default_rng(5)
+    n, k, c = 80, 4, 0.8
+    sigma_seed = np.full(n, 2.0)
+    weight = np.full(n, 0.5)
+    noise = NoiseModel(np.full(n, 2.0), np.zeros(n), sigma_seed, k, weight, {}, {}, n)
+    b_a = rng.normal(size=n) + 1.0
+    b_b = b_a + 0.3 * rng.normal(size=n)  # a nearby model: it differs from the base a little
+    s = weight * sigma_seed / np.sqrt(k)
+    deltas = []
+    for _ in range(4000):
+        z = rng.normal(size=n)
+        e_b = s * (c * z + np.sqrt(1 - c**2) * rng.normal(size=n))
+        deltas.append(float(np.sum((b_b + e_b) ** 2) - np.sum((b_a + s * z) ** 2)))
+    predicted = delta_chi2_noise_var(noise, b_a, b_b, k, c)
+    assert np.var(deltas) == pytest.approx(predicted, rel=0.15)
+    independent = chi2_noise_var(noise, b_a, k) + chi2_noise_var(noise, b_b, k)
+    assert delta_chi2_noise_var(noise, b_a, b_b, k, 0.0) == pytest.approx(independent)
+    assert predicted < 0.5 * independent
+    # the correlation is recovered from per-seed matrices (lowered by its standard error)
+    z = rng.normal(size=(k, n))
+    seeds_a = 10.0 + sigma_seed * z
+    seeds_b = 3.0 + sigma_seed * (c * z + np.sqrt(1 - c**2) * rng.normal(size=(k, n)))
+    estimate = paired_correlation(seeds_a, seeds_b, sigma_seed)
+    assert 0.55 < estimate <= c + 0.05
+    assert paired_correlation(seeds_a, seeds_b[:2], sigma_seed) == 0.0  # seeds do not pair up
+    assert paired_correlation(seeds_a, 3.0 + sigma_seed * rng.normal(size=(k, n)), sigma_seed) < 0.3
+
+
+def test_a_decision_that_fails_only_the_noise_margin_asks_for_more_seeds():
+    """ΔBIC −27.6 at K = 4 with a DEM-noise sd of 9.1 needs −33.3: sd falls as 1/sqrt(K), so
+    K' = 4 (3 × 9.1 / 21.6)² + 1 = 8 seeds would meet it; none for a clear, a hopeless or a
+    left-out-worse decision, or beyond the cap."""
+    from orchestrator.diagnose.workflow import _seeds_needed
+
+    marginal = decide(100.0, 2, 68.0, 3, 60.0, loo_base=80.0, loo_ext=60.0, at_null=False, noise_sd=9.1)
+    assert not marginal.accepted and marginal.delta_bic == pytest.approx(-27.9, abs=0.1)
+    assert _seeds_needed([marginal], 4, 6.0, 10) == 4
+    assert _seeds_needed([marginal], 4, 6.0, 6) == 0  # beyond the cap
+    weak = decide(100.0, 2, 97.0, 3, 60.0, loo_base=80.0, loo_ext=60.0, at_null=False, noise_sd=9.1)
+    worse_left_out = decide(100.0, 2, 68.0, 3, 60.0, loo_base=60.0, loo_ext=80.0, at_null=False, noise_sd=9.1)
+    assert _seeds_needed([weak, worse_left_out, None], 4, 6.0, 10) == 0

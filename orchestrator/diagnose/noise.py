@@ -72,6 +72,47 @@ def chi2_noise_var(noise: "NoiseModel", r: np.ndarray, n_seeds: int) -> float:
     return float(np.sum(4 * r**2 * s2 + 2 * s2**2))
 
 
+def paired_correlation(seeds_a: Optional[np.ndarray], seeds_b: Optional[np.ndarray],
+                       sigma_seed: np.ndarray) -> float:
+    """Correlation of the seed deviations of two model points run on the same packing seeds.
+
+    ``seeds_a``, ``seeds_b``: per-seed matrices K × n, row k of both from the same packing seed.
+    The deviations from each point's seed mean, scaled by σ_seed per row, are pooled over rows
+    and seeds. The estimate is lowered by two standard errors, (1 − c²)/sqrt(N) with N the pooled
+    number of deviations over 4 (curve points are correlated), and clipped to [0, 1): an
+    uncertain correlation counts as less pairing. 0 when the matrices do not pair up.
+    """
+    if seeds_a is None or seeds_b is None or seeds_a.shape != seeds_b.shape or seeds_a.shape[0] < 2:
+        return 0.0
+    scale = np.where(sigma_seed > 0, sigma_seed, np.inf)
+    da = (seeds_a - np.nanmean(seeds_a, axis=0)) / scale
+    db = (seeds_b - np.nanmean(seeds_b, axis=0)) / scale
+    ok = np.isfinite(da) & np.isfinite(db)
+    num = float(np.sum(da[ok] * db[ok]))
+    den = float(np.sqrt(np.sum(da[ok] ** 2) * np.sum(db[ok] ** 2)))
+    if den <= 0:
+        return 0.0
+    c = num / den
+    n = max(1.0, (seeds_a.shape[0] - 1) * ok.any(axis=0).sum() / 4.0)
+    return float(np.clip(c - 2.0 * (1 - c**2) / np.sqrt(n), 0.0, 0.99))
+
+
+def delta_chi2_noise_var(noise: "NoiseModel", r_a: np.ndarray, r_b: np.ndarray, n_seeds: int,
+                         correlation: float = 0.0) -> float:
+    """Variance of χ²_b − χ²_a caused by the DEM noise of two model means on the same K seeds.
+
+    With whitened residuals r = bias + e, e ~ N(0, s²) per row, s = weight σ_seed / √K, and the
+    two points' noise correlated by c (common packings):
+    Var ≈ Σ 4 s² (r_a² + r_b² − 2 c r_a r_b) + 4 s⁴ (1 − c²).
+    At c = 0 this is the sum of the two :func:`chi2_noise_var`; at c → 1 only the difference of
+    the residuals counts: the comparison of two models on common packings is much less noisy
+    than either χ².
+    """
+    s2 = (noise.weight * noise.sigma_seed) ** 2 / max(1, n_seeds)
+    c = float(correlation)
+    return float(np.sum(4 * s2 * (r_a**2 + r_b**2 - 2 * c * r_a * r_b) + 4 * s2**2 * (1 - c**2)))
+
+
 def chi2(r: np.ndarray) -> float:
     return float(np.dot(r, r))
 

@@ -77,6 +77,7 @@ def candidate_rows(d: Diagnosis) -> list[dict[str, Any]]:
                      "reduction": s.reduction if s else None, "identifiability": s.identifiability if s else None,
                      "value": c.value, "stderr": c.stderr, "unit": c.effect.parameter.unit,
                      "chi2": c.fit.chi2 if c.fit else None, "delta_bic": dec.delta_bic if dec else None,
+                     "noise_correlation": c.noise_correlation if dec else None,
                      "loo_base": dec.loo_base if dec else None, "loo_extended": dec.loo_extended if dec else None,
                      "similar_to": ", ".join(c.similar_to), "reasons": "; ".join(c.reasons)})
     for name, reason in d.skipped.items():

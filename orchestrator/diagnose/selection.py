@@ -4,7 +4,9 @@ BIC = χ² + k ln n_eff (χ² of the noise-weighted residuals, k fitted paramete
 effective number of independent observations, :mod:`.noise`). An effect is accepted when
 (1) ΔBIC = BIC_extended − BIC_base ≤ −(threshold + 3 sd), threshold 6 (strong evidence) and sd
 the standard deviation of Δχ² that the DEM noise of the two model predictions alone causes
-(:func:`.noise.chi2_noise_var`): the improvement must stand out of the evaluation noise,
+(:func:`.noise.delta_chi2_noise_var`; both run on the same packing seeds, so their noise is
+correlated and their difference is less noisy than either χ²): the improvement must stand out
+of the evaluation noise,
 (2) it predicts a measured test (a confining pressure, or a sample height) left out of the fit
 better than the base model does: for each test in turn, both models are refitted on the others
 (on their local linear models) and the χ² of the left-out test is summed (with a single test
@@ -62,18 +64,21 @@ class Decision:
     loo_extended: Optional[float]
     at_null: bool
     reasons: tuple[str, ...]
+    noise_sd: float = 0.0
 
 
 def decide(chi2_base: float, k_base: int, chi2_ext: float, k_ext: int, n_eff: float,
            loo_base: Optional[float], loo_ext: Optional[float], at_null: bool,
-           threshold: float = BIC_THRESHOLD, noise_sd: float = 0.0) -> Decision:
+           threshold: float = BIC_THRESHOLD, noise_sd: float = 0.0, pairing: Optional[float] = None) -> Decision:
     """Apply the three acceptance rules; the reasons say which passed or failed."""
     d = bic(chi2_ext, k_ext, n_eff) - bic(chi2_base, k_base, n_eff)
     reasons = []
     need = threshold + NOISE_SIGMAS * noise_sd
     ok_bic = d <= -need
+    paired = f", paired on common packings, c = {pairing:.2f}" if pairing else ""
     reasons.append(f"ΔBIC = {d:+.1f} ({'≤' if ok_bic else '>'} −{need:.1f}"
-                   + (f" = −({threshold:g} + {NOISE_SIGMAS:g} × {noise_sd:.1f} DEM noise)" if noise_sd > 0 else "") + ")")
+                   + (f" = −({threshold:g} + {NOISE_SIGMAS:g} × {noise_sd:.1f} DEM noise{paired})" if noise_sd > 0 else "")
+                   + ")")
     ok_loo = True
     if loo_base is not None and loo_ext is not None:
         ok_loo = loo_ext < loo_base
@@ -82,4 +87,4 @@ def decide(chi2_base: float, k_base: int, chi2_ext: float, k_ext: int, n_eff: fl
         reasons.append("left-out test check not available (one test)")
     if at_null:
         reasons.append("fitted value at the null value (effect off)")
-    return Decision(ok_bic and ok_loo and not at_null, d, loo_base, loo_ext, at_null, tuple(reasons))
+    return Decision(ok_bic and ok_loo and not at_null, d, loo_base, loo_ext, at_null, tuple(reasons), noise_sd)

@@ -16,11 +16,11 @@ import argparse
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Optional
+from typing import Any, Optional
 
 import pandas as pd
 
-from ..specio import load_spec
+from ..specio import load_spec, rebuild
 from .effects import LIBRARY
 from .report import write_report
 from .synth import Noise, synth
@@ -28,7 +28,7 @@ from .workflow import Options, diagnose
 
 STRENGTHS = {
     "rolling_resistance": (0.03, 0.08),
-    "platen_friction": (0.1, 0.3),
+    "platen_friction": (0.3, 0.5),
     "stiffness_ratio": (2.0, 3.5),
     "size_dispersion": (0.15, 0.35),
     "membrane_restraint": (400.0, 1200.0),
@@ -45,6 +45,7 @@ class Case:
     exclude: list[str] = field(default_factory=list)
     seed_offset: int = 1000
     heights: Optional[list[float]] = None  # sample heights (m) of the tests, σ3 × heights; None: the spec's
+    base_update: dict[str, Any] = field(default_factory=dict)  # merged into the base spec for this case
 
     @property
     def kind(self) -> str:
@@ -57,7 +58,7 @@ def cases(base_spec, quick: bool = False) -> list[Case]:
     """The matrix for this base spec (effects it cannot use are left out and listed)."""
     out = [Case("null-a", {}), Case("null-b", {}, seed_offset=2000)]
     for name, strengths in STRENGTHS.items():
-        if LIBRARY[name].available(base_spec) is not None:
+        if LIBRARY[name].available(base_spec) is not None or name in TWO_HEIGHT_EFFECTS:
             continue
         for level, value in zip(("weak", "strong"), strengths):
             if quick and level == "weak":
@@ -65,10 +66,31 @@ def cases(base_spec, quick: bool = False) -> list[Case]:
             out.append(Case(f"{name}-{level}", {name: value}))
     out.append(Case("rolling-not-in-library", {"rolling_resistance": 0.08}, exclude=["rolling_resistance"]))
     out.append(Case("membrane-not-in-library", {"membrane_restraint": 1200.0}, exclude=["membrane_restraint"]))
-    if LIBRARY["platen_friction"].available(base_spec) is None:
-        heights = [base_spec.sample.height, base_spec.sample.height / 2]  # H/D = 2 and 1 on the smoke sample
-        out.append(Case("null-two-heights", {}, heights=heights))
-        out.append(Case("platen_friction-two-heights", {"platen_friction": 0.5}, heights=heights))
+    out += two_height_cases(base_spec, quick)
+    return out
+
+
+#: effects whose signature needs tests on two sample heights: with one height, sliding friction
+#: absorbs end-platen friction completely (measured: μ 0.3 → 0.45, "none needed")
+TWO_HEIGHT_EFFECTS = ("platen_friction",)
+FINE_GRAIN_FACTOR = 0.8  # the two-height cases' grains: 0.8 × the spec's diameter (about 2 × the grains)
+
+
+def two_height_cases(base_spec, quick: bool = False) -> list[Case]:
+    """H/D = 2 and 1, three σ3 each, with grains 0.8 × the spec's (the H/D = 1 smoke sample would
+    hold only about 190 grains, whose packing scatter hides an end-platen effect), plus the null
+    case of the same design."""
+    heights = [base_spec.sample.height, base_spec.sample.height / 2]
+    fine = {"particles": {"psd": [{"diameter": float(f"{FINE_GRAIN_FACTOR * p.diameter:.9g}"), "fraction": p.fraction}
+                                  for p in base_spec.particles.psd]}}
+    out = [Case("null-two-heights", {}, heights=heights, base_update=fine)]
+    for name in TWO_HEIGHT_EFFECTS:
+        if LIBRARY[name].available(base_spec) is not None:
+            continue
+        for level, value in zip(("weak", "strong"), STRENGTHS[name]):
+            if quick and level == "weak":
+                continue
+            out.append(Case(f"{name}-{level}-two-heights", {name: value}, heights=heights, base_update=fine))
     return out
 
 
@@ -100,10 +122,11 @@ def run_matrix(spec_path: Path, out: Path, sigma3: list[float], quick: bool = Fa
             continue
         start = time.perf_counter()
         data = out / case.label / "data"
-        truth = synth(base, case.effects, sigma3, data, runs, Noise(), seed=base.seed + case.seed_offset,
+        case_base = rebuild(base, case.base_update) if case.base_update else base
+        truth = synth(case_base, case.effects, sigma3, data, runs, Noise(), seed=base.seed + case.seed_offset,
                       workers=workers, truth_path=out / case.label / "truth.json", heights=case.heights)
         t_synth = time.perf_counter() - start
-        result = diagnose(base, truth["files"], runs, Options(exclude=case.exclude, workers=workers))
+        result = diagnose(case_base, truth["files"], runs, Options(exclude=case.exclude, workers=workers))
         record = write_report(result, out / case.label / "diagnosis")
         gaps = record["gaps"]["rms_q"]
         rows.append({
@@ -111,6 +134,7 @@ def run_matrix(spec_path: Path, out: Path, sigma3: list[float], quick: bool = Fa
             "true": ", ".join(f"{k}={v:g}" for k, v in case.effects.items()) or "none",
             "excluded": ", ".join(case.exclude),
             "heights_mm": ", ".join(f"{1e3 * h:g}" for h in case.heights) if case.heights else "",
+            "grain_mm": ", ".join(f"{1e3 * p.diameter:g}" for p in case_base.particles.psd),
             "named": ", ".join(record["named_effects"]) or "none",
             "verdict": record["verdict"], "confidence": record["confidence"], "outcome": outcome(case, record),
             "rms_q_base_kPa": gaps["base"]["all"] / 1e3, "rms_q_final_kPa": gaps["final"]["all"] / 1e3,

@@ -31,12 +31,12 @@ from ..measured import MeasuredData, read_measured, require_sigma3
 from ..spec import Spec
 from .effects import LIBRARY, Effect, default_candidates
 from .fit import FitResult, LocalModel, Problem, gauss_newton_many, solve_step, weighted_chi2
-from .noise import NoiseModel, build_noise, chi2_noise_var, measurement_sigma
+from .noise import NoiseModel, build_noise, delta_chi2_noise_var, measurement_sigma, paired_correlation
 from .observation import Layout, build_layout, measured_curve
 from .parameters import Parameter, base_parameters
 from .ranking import Score, rank, similar_pairs
 from .runs import Condition, Evaluator, Prediction, Theta
-from .selection import BIC_THRESHOLD, FIT_LIMIT, Decision, bic, decide, fit_limit, loo_chi2
+from .selection import BIC_THRESHOLD, FIT_LIMIT, NOISE_SIGMAS, Decision, bic, decide, fit_limit, loo_chi2
 
 FD_STEP_LOG = {"friction": 0.4, "stiffness": 0.7}
 TRUST_LOG = {"friction": 0.6, "stiffness": 0.9}
@@ -57,6 +57,7 @@ class Options:
     refit_iterations: int = 3
     pairs: bool = False  # also refit the two best accepted effects together
     confirm_seeds: int = 2  # fresh seeds added to the final points before deciding
+    max_seeds: int = 10  # a marginal decision may add fresh seeds up to this many per point (0: never)
     top: int = 2
     effects: Optional[Sequence[str]] = None  # None: every usable library entry
     exclude: Sequence[str] = ()
@@ -81,6 +82,7 @@ class Candidate:
     status: str = "not ranked"
     reasons: list[str] = field(default_factory=list)
     similar_to: list[str] = field(default_factory=list)
+    noise_correlation: float = 0.0  # of its refit's DEM noise with the base's (same packing seeds)
 
 
 @dataclass
@@ -369,47 +371,32 @@ def diagnose(base: Spec, measured_paths: Sequence[str | Path], runs_root: Path,
     results = _lockstep(ctx, problems, kept, options.refit_iterations, "refit", starts)
 
     # ---- confirmation on fresh seeds: the decisions and the gaps do not reuse the selection's luck
+    k_model = options.seeds
+    refit_thetas = [ctx.theta(pn, r.x) for (pn, _), r in zip(problems, results)]
     if options.confirm_seeds > 0:
-        fresh_seeds = [base.seed + options.seeds + i for i in range(options.confirm_seeds)]
-        thetas = [theta_base] + [ctx.theta(pn, r.x) for (pn, _), r in zip(problems, results)]
-        fresh = ctx.evaluator.evaluate(thetas, "confirm", fresh_seeds)
-        noise = build_noise(layout, y_meas, sigma_meas, groups, options.seeds + len(fresh_seeds))
+        new_seeds = [base.seed + k_model + i for i in range(options.confirm_seeds)]
+        base_fit, results, noise = _confirm(ctx, [theta_base] + refit_thetas, [base_fit] + results, new_seeds,
+                                            kept, groups, sigma_meas, k_model + len(new_seeds))
+        k_model += len(new_seeds)
         w = noise.weight
-        ctx.weight = w  # type: ignore[attr-defined]
-        confirmed = []
-        for t, f, fit in zip(thetas, fresh, [base_fit] + results):
-            old = kept.get(_key(t))
-            merged = old.merged(f) if old is not None and f.ok else old
-            y_c = _vectors(layout, merged)[0] if merged is not None and merged.ok else None
-            if y_c is None:
-                confirmed.append(fit)
-                continue
-            kept[_key(t)] = merged
-            confirmed.append(FitResult(fit.x, y_c, weighted_chi2(y_c, y_meas, w), LocalModel(fit.x, y_c, fit.model.J),
-                                       fit.history, fit.evaluations))
-        base_fit, results = confirmed[0], confirmed[1:]
-        pred_base = kept.get(_key(theta_base), pred_base)
         loo_base = loo_chi2(base_fit.model, y_meas, w, blocks, lo, hi)
-    accepted: list[str] = []
-    for name, (p_names, prob), res in zip(refit_names, problems, results):
-        c = by_name[name]
-        c.fit = res
-        param = c.effect.parameter
-        x_eff = float(res.x[-1])
-        c.value = param.from_x(x_eff)
-        cov_c = res.covariance(w, noise.n_eff_total)
-        c.stderr = _external_se(param, x_eff, cov_c[-1, -1])
-        at_null = abs(x_eff - param.to_x(c.effect.null_value(base))) < NULL_TOLERANCE
-        loo_ext = loo_chi2(res.model, y_meas, w, blocks, prob.lo, prob.hi)
-        k_model = options.seeds + options.confirm_seeds
-        sd = math.sqrt(chi2_noise_var(noise, noise.whiten(base_fit.y, y_meas), k_model)
-                       + chi2_noise_var(noise, noise.whiten(res.y, y_meas), k_model))
-        c.decision = decide(base_fit.chi2, len(names), res.chi2, len(p_names), noise.n_eff_total, loo_base,
-                            loo_ext, at_null, options.bic_threshold, sd)
-        c.status = "accepted" if c.decision.accepted else "rejected"
-        c.reasons.extend(c.decision.reasons)
-        if c.decision.accepted:
-            accepted.append(name)
+    accepted = _decide_all(ctx, by_name, refit_names, problems, results, base_fit, theta_base, noise, kept,
+                           blocks, loo_base, k_model, len(names))
+    # ---- a marginal decision (the evidence is there, the DEM noise margin cannot yet tell) gets more seeds
+    more = 0 if accepted else _seeds_needed([by_name[n].decision for n in refit_names], k_model,
+                                            options.bic_threshold, options.max_seeds)
+    if more:
+        new_seeds = [base.seed + k_model + i for i in range(more)]
+        base_fit, results, noise = _confirm(ctx, [theta_base] + refit_thetas, [base_fit] + results, new_seeds,
+                                            kept, groups, sigma_meas, k_model + more)
+        k_model += more
+        w = noise.weight
+        loo_base = loo_chi2(base_fit.model, y_meas, w, blocks, lo, hi)
+        for n in refit_names:
+            by_name[n].reasons.append(f"marginal at {k_model - more} seeds: decided again on {k_model}")
+        accepted = _decide_all(ctx, by_name, refit_names, problems, results, base_fit, theta_base, noise, kept,
+                               blocks, loo_base, k_model, len(names))
+    pred_base = kept.get(_key(theta_base), pred_base)
     accepted.sort(key=lambda n: by_name[n].fit.chi2)  # type: ignore[union-attr]
 
     # ---- look-alikes among the accepted, and the best pair
@@ -421,9 +408,11 @@ def diagnose(base: Spec, measured_paths: Sequence[str | Path], runs_root: Path,
         a, b = accepted[0], accepted[1]
         bic_a = bic(by_name[a].fit.chi2, len(names) + 1, noise.n_eff_total)  # type: ignore[union-attr]
         bic_b = bic(by_name[b].fit.chi2, len(names) + 1, noise.n_eff_total)  # type: ignore[union-attr]
-        k_model = options.seeds + options.confirm_seeds
-        sd_ab = math.sqrt(sum(chi2_noise_var(noise, noise.whiten(by_name[n].fit.y, y_meas), k_model)  # type: ignore[union-attr]
-                              for n in (a, b)))
+        fit_a, fit_b = by_name[a].fit, by_name[b].fit
+        corr_ab = _pairing(layout, kept, ctx.theta(names + [by_name[a].effect.parameter.name], fit_a.x),  # type: ignore[union-attr]
+                           ctx.theta(names + [by_name[b].effect.parameter.name], fit_b.x), noise)  # type: ignore[union-attr]
+        sd_ab = math.sqrt(delta_chi2_noise_var(noise, noise.whiten(fit_a.y, y_meas),  # type: ignore[union-attr]
+                                               noise.whiten(fit_b.y, y_meas), k_model, corr_ab))  # type: ignore[union-attr]
         if abs(bic_a - bic_b) < AMBIGUOUS_BIC + sd_ab:
             indistinct.append((a, b, cosines.get(frozenset((a, b)), float("nan"))))
     pair = None
@@ -477,7 +466,7 @@ def diagnose(base: Spec, measured_paths: Sequence[str | Path], runs_root: Path,
     stats = ctx.evaluator.stats
     runs = {"started": stats.started, "reused": stats.reused, "failed": stats.failed, "batches": stats.batches,
             "solver_wall_seconds": stats.wall_seconds, "wall_seconds": time.perf_counter() - t_start,
-            "seeds": ctx.evaluator.seeds, "confirm_seeds": [base.seed + options.seeds + i for i in range(options.confirm_seeds)],
+            "seeds": ctx.evaluator.seeds, "confirm_seeds": [base.seed + options.seeds + i for i in range(k_model - options.seeds)],
             "sigma3": ctx.evaluator.sigma3, "workers": options.workers}
     if any(c.height is not None or c.diameter is not None for c in ctx.evaluator.tests):
         runs["height"] = [c.height for c in ctx.evaluator.tests]
@@ -487,6 +476,92 @@ def diagnose(base: Spec, measured_paths: Sequence[str | Path], runs_root: Path,
                      skipped, [n for n in (pair["effects"] if pair and pair["accepted"] else accepted[:1])]
                      if verdict == "effect" else [], verdict, message, confidence, indistinct, runs, final_se,
                      {k: v for k, v in pair.items() if k != "fit"} if pair else None)
+
+
+def _confirm(ctx: "_Context", thetas: list[Theta], fits: list[FitResult], new_seeds: list[int],
+             kept: dict[tuple, Prediction], groups: list[np.ndarray], sigma_meas: np.ndarray,
+             n_seeds: int) -> tuple[FitResult, list[FitResult], NoiseModel]:
+    """The fits re-evaluated with the runs of ``new_seeds`` added (the first fit is the base's),
+    and the noise model for means over ``n_seeds`` seeds."""
+    layout, y_meas = ctx.layout, ctx.y_meas  # type: ignore[attr-defined]
+    fresh = ctx.evaluator.evaluate(thetas, "confirm", new_seeds)
+    noise = build_noise(layout, y_meas, sigma_meas, groups, n_seeds)
+    w = noise.weight
+    ctx.weight = w  # type: ignore[attr-defined]
+    confirmed = []
+    for t, f, fit in zip(thetas, fresh, fits):
+        old = kept.get(_key(t))
+        merged = old.merged(f) if old is not None and f.ok else old
+        y_c = _vectors(layout, merged)[0] if merged is not None and merged.ok else None
+        if y_c is None:
+            confirmed.append(fit)
+            continue
+        kept[_key(t)] = merged
+        confirmed.append(FitResult(fit.x, y_c, weighted_chi2(y_c, y_meas, w), LocalModel(fit.x, y_c, fit.model.J),
+                                   fit.history, fit.evaluations))
+    return confirmed[0], confirmed[1:], noise
+
+
+def _decide_all(ctx: "_Context", by_name: dict[str, Candidate], refit_names: list[str],
+                problems: list[tuple[list[str], Problem]], results: list[FitResult], base_fit: FitResult,
+                theta_base: Theta, noise: NoiseModel, kept: dict[tuple, Prediction], blocks: list[np.ndarray],
+                loo_base: Optional[float], k_model: int, k_base: int) -> list[str]:
+    """Decide every refitted candidate (:func:`.selection.decide`); the names of the accepted."""
+    layout, y_meas, options = ctx.layout, ctx.y_meas, ctx.options  # type: ignore[attr-defined]
+    w = noise.weight
+    accepted: list[str] = []
+    for name, (p_names, prob), res in zip(refit_names, problems, results):
+        c = by_name[name]
+        c.fit = res
+        param = c.effect.parameter
+        x_eff = float(res.x[-1])
+        c.value = param.from_x(x_eff)
+        cov_c = res.covariance(w, noise.n_eff_total)
+        c.stderr = _external_se(param, x_eff, cov_c[-1, -1])
+        at_null = abs(x_eff - param.to_x(c.effect.null_value(ctx.base))) < NULL_TOLERANCE
+        loo_ext = loo_chi2(res.model, y_meas, w, blocks, prob.lo, prob.hi)
+        c.noise_correlation = _pairing(layout, kept, theta_base, ctx.theta(p_names, res.x), noise)
+        sd = math.sqrt(delta_chi2_noise_var(noise, noise.whiten(base_fit.y, y_meas), noise.whiten(res.y, y_meas),
+                                            k_model, c.noise_correlation))
+        c.decision = decide(base_fit.chi2, k_base, res.chi2, len(p_names), noise.n_eff_total, loo_base,
+                            loo_ext, at_null, options.bic_threshold, sd, c.noise_correlation)
+        c.status = "accepted" if c.decision.accepted else "rejected"
+        c.reasons = [r for r in c.reasons if not r.startswith(("ΔBIC", "left-out", "fitted value at"))]
+        c.reasons.extend(c.decision.reasons)
+        if c.decision.accepted:
+            accepted.append(name)
+    return accepted
+
+
+def _seeds_needed(decisions: Sequence[Optional[Decision]], k_model: int, threshold: float, max_seeds: int) -> int:
+    """Seeds to add when the best candidate fails only the DEM-noise margin of its ΔBIC.
+
+    The noise sd falls as 1/sqrt(K), so K' = K (3 sd / (|ΔBIC| − threshold))² seeds would meet
+    the margin if ΔBIC held; one more for safety. 0 when no decision is marginal or K' exceeds
+    ``max_seeds``.
+    """
+    best = 0
+    for d in decisions:
+        if d is None or d.accepted or d.at_null or d.noise_sd <= 0:
+            continue
+        if d.loo_base is not None and d.loo_extended is not None and d.loo_extended >= d.loo_base:
+            continue
+        excess = -d.delta_bic - threshold
+        if excess <= 0:
+            continue
+        k_new = math.ceil(k_model * (NOISE_SIGMAS * d.noise_sd / excess) ** 2) + 1
+        if k_new <= max_seeds:
+            best = max(best, k_new - k_model)
+    return best
+
+
+def _pairing(layout: Layout, kept: dict[tuple, Prediction], theta_a: Theta, theta_b: Theta,
+             noise: NoiseModel) -> float:
+    """Correlation of the DEM noise of two points run on the same packing seeds (0: unknown)."""
+    pa, pb = kept.get(_key(theta_a)), kept.get(_key(theta_b))
+    if pa is None or pb is None or not (pa.ok and pb.ok):
+        return 0.0
+    return paired_correlation(_vectors(layout, pa)[1], _vectors(layout, pb)[1], noise.sigma_seed)
 
 
 def _points(ctx: "_Context", kept: dict[tuple, Prediction], names: list[str]) -> list[tuple[np.ndarray, np.ndarray]]:
