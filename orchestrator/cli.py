@@ -4,13 +4,11 @@ from __future__ import annotations
 
 import argparse
 import json
-import signal
 import sys
-import threading
 from pathlib import Path
 
 from .errors import CttError, SpecError
-from .runner import Terminated, raise_terminated
+from .runner import Terminated, sigterm_stops_solvers
 
 
 def _cmd_validate(args: argparse.Namespace) -> int:
@@ -256,11 +254,9 @@ def _add_diagnose_parsers(sub: argparse._SubParsersAction) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    in_main_thread = threading.current_thread() is threading.main_thread()
-    if in_main_thread:  # a killed ctt stops its solver, status says why (restored on return)
-        previous = signal.signal(signal.SIGTERM, raise_terminated)
     try:
-        return args.func(args)
+        with sigterm_stops_solvers():  # a killed ctt stops its solver, status says why
+            return args.func(args)
     except SpecError as exc:
         for line in exc.lines:
             print(line, file=sys.stderr)
@@ -273,9 +269,6 @@ def main(argv: list[str] | None = None) -> int:
         print(f"ctt: {'terminated' if terminated else 'interrupted'}; the run directory keeps its files "
               "and status", file=sys.stderr)
         return 143 if terminated else 130
-    finally:
-        if in_main_thread:
-            signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":

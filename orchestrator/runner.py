@@ -7,15 +7,17 @@ directory and a status that says why.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import re
+import signal
 import shutil
 import subprocess
 import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Optional
+from typing import Callable, Iterator, Optional
 
 from .errors import SolverFailed, SolverNotFound
 from .rundir import RunDir
@@ -125,6 +127,21 @@ class Terminated(KeyboardInterrupt):
 def raise_terminated(signum: int, frame: object) -> None:
     """A SIGTERM handler (installed by the CLI)."""
     raise Terminated(f"signal {signum}")
+
+
+@contextlib.contextmanager
+def sigterm_stops_solvers() -> Iterator[None]:
+    """While inside, SIGTERM raises :class:`Terminated` in the main thread, so running solvers
+    are stopped and their status says why (the previous handler is restored on exit; outside
+    the main thread nothing is installed)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGTERM, raise_terminated)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def execute(run: RunDir, command: SolverCommand, timeout: float,

@@ -195,3 +195,4 @@ def test_a_decision_that_fails_only_the_noise_margin_asks_for_more_seeds():
     weak = decide(100.0, 2, 97.0, 3, 60.0, loo_base=80.0, loo_ext=60.0, at_null=False, noise_sd=9.1)
     worse_left_out = decide(100.0, 2, 68.0, 3, 60.0, loo_base=60.0, loo_ext=80.0, at_null=False, noise_sd=9.1)
     assert _seeds_needed([weak, worse_left_out, None], 4, 6.0, 10) == 0
+

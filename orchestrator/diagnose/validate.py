@@ -20,18 +20,22 @@ from typing import Any, Optional
 
 import pandas as pd
 
+from ..runner import sigterm_stops_solvers
 from ..specio import load_spec, rebuild
 from .effects import LIBRARY
 from .report import write_report
 from .synth import Noise, synth
 from .workflow import Options, diagnose
 
+#: weak and strong value of each hidden effect. The strong one is meant to open a q gap well above
+#: the floor that packing scatter alone leaves between truth and model on the smoke sample
+#: (10-14 kPa RMS in the null cases), so that a 50 % shrink is possible at all
 STRENGTHS = {
-    "rolling_resistance": (0.03, 0.08),
+    "rolling_resistance": (0.05, 0.15),
     "platen_friction": (0.3, 0.5),
     "stiffness_ratio": (2.0, 3.5),
     "size_dispersion": (0.15, 0.35),
-    "membrane_restraint": (400.0, 1200.0),
+    "membrane_restraint": (600.0, 2000.0),
     "apparatus_compliance": (3e-8, 8e-8),
 }
 
@@ -46,6 +50,7 @@ class Case:
     seed_offset: int = 1000
     heights: Optional[list[float]] = None  # sample heights (m) of the tests, σ3 × heights; None: the spec's
     base_update: dict[str, Any] = field(default_factory=dict)  # merged into the base spec for this case
+    sigma3: Optional[list[float]] = None  # this case's confining pressures (Pa); None: the matrix's
 
     @property
     def kind(self) -> str:
@@ -74,23 +79,26 @@ def cases(base_spec, quick: bool = False) -> list[Case]:
 #: absorbs end-platen friction completely (measured: μ 0.3 → 0.45, "none needed")
 TWO_HEIGHT_EFFECTS = ("platen_friction",)
 FINE_GRAIN_FACTOR = 0.8  # the two-height cases' grains: 0.8 × the spec's diameter (about 2 × the grains)
+TWO_HEIGHT_SIGMA3 = [60e3, 80e3, 100e3, 120e3, 140e3]  # five σ3 per height: ten tests
 
 
 def two_height_cases(base_spec, quick: bool = False) -> list[Case]:
-    """H/D = 2 and 1, three σ3 each, with grains 0.8 × the spec's (the H/D = 1 smoke sample would
-    hold only about 190 grains, whose packing scatter hides an end-platen effect), plus the null
-    case of the same design."""
+    """H/D = 2 and 1, five σ3 each, with grains 0.8 × the spec's, plus the null case of the same
+    design. The H/D = 1 smoke sample would hold only about 190 grains, whose packing scatter hides
+    an end-platen effect; with three σ3 per height, even the true μp improves χ² by about as much
+    as the DEM-noise margin asks (measured), so the evidence has to come from more tests."""
     heights = [base_spec.sample.height, base_spec.sample.height / 2]
     fine = {"particles": {"psd": [{"diameter": float(f"{FINE_GRAIN_FACTOR * p.diameter:.9g}"), "fraction": p.fraction}
                                   for p in base_spec.particles.psd]}}
-    out = [Case("null-two-heights", {}, heights=heights, base_update=fine)]
+    out = [Case("null-two-heights", {}, heights=heights, base_update=fine, sigma3=TWO_HEIGHT_SIGMA3)]
     for name in TWO_HEIGHT_EFFECTS:
         if LIBRARY[name].available(base_spec) is not None:
             continue
         for level, value in zip(("weak", "strong"), STRENGTHS[name]):
             if quick and level == "weak":
                 continue
-            out.append(Case(f"{name}-{level}-two-heights", {name: value}, heights=heights, base_update=fine))
+            out.append(Case(f"{name}-{level}-two-heights", {name: value}, heights=heights, base_update=fine,
+                            sigma3=TWO_HEIGHT_SIGMA3))
     return out
 
 
@@ -123,7 +131,7 @@ def run_matrix(spec_path: Path, out: Path, sigma3: list[float], quick: bool = Fa
         start = time.perf_counter()
         data = out / case.label / "data"
         case_base = rebuild(base, case.base_update) if case.base_update else base
-        truth = synth(case_base, case.effects, sigma3, data, runs, Noise(), seed=base.seed + case.seed_offset,
+        truth = synth(case_base, case.effects, case.sigma3 or sigma3, data, runs, Noise(), seed=base.seed + case.seed_offset,
                       workers=workers, truth_path=out / case.label / "truth.json", heights=case.heights)
         t_synth = time.perf_counter() - start
         result = diagnose(case_base, truth["files"], runs, Options(exclude=case.exclude, workers=workers))
@@ -134,6 +142,7 @@ def run_matrix(spec_path: Path, out: Path, sigma3: list[float], quick: bool = Fa
             "true": ", ".join(f"{k}={v:g}" for k, v in case.effects.items()) or "none",
             "excluded": ", ".join(case.exclude),
             "heights_mm": ", ".join(f"{1e3 * h:g}" for h in case.heights) if case.heights else "",
+            "sigma3_kPa": ", ".join(f"{p / 1e3:g}" for p in (case.sigma3 or sigma3)),
             "grain_mm": ", ".join(f"{1e3 * p.diameter:g}" for p in case_base.particles.psd),
             "named": ", ".join(record["named_effects"]) or "none",
             "verdict": record["verdict"], "confidence": record["confidence"], "outcome": outcome(case, record),
@@ -173,7 +182,8 @@ def main(argv: Optional[list[str]] = None) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
-    table = run_matrix(Path(args.spec), out, args.sigma3, args.quick, args.only, args.workers)
+    with sigterm_stops_solvers():  # a killed matrix stops its solvers (no orphans), statuses say why
+        table = run_matrix(Path(args.spec), out, args.sigma3, args.quick, args.only, args.workers)
     cols = ["case", "true", "excluded", "named", "verdict", "confidence", "outcome", "rms_q_base_kPa",
             "rms_q_final_kPa", "runs_started", "diagnose_s"]
     print()
