@@ -94,6 +94,15 @@ def gap_numbers(d: Diagnosis) -> dict[str, Any]:
     q = out["rms_q"]
     out["q_gap_shrink_vs_calibrated"] = 1 - q["final"]["all"] / q["base"]["all"] if q["base"]["all"] > 0 else 0.0
     out["q_gap_shrink_vs_given"] = 1 - q["final"]["all"] / q["start"]["all"] if q["start"]["all"] > 0 else 0.0
+    # the part of the q gap that noise alone leaves: a model without bias still misses the measured
+    # curve by the RMS of σ (the measured sample's own packing, the model's K-seed mean, the stated
+    # uncertainty); the excess over it is what a missing effect can explain
+    rows = d.layout.mask(kind="q")
+    noise_rms = float(np.sqrt(np.mean(d.noise.sigma[rows] ** 2))) if rows.any() else float("nan")
+    out["rms_q_noise"] = noise_rms
+    out["rms_q_excess"] = {key: float(np.sqrt(max(q[key]["all"] ** 2 - noise_rms**2, 0.0))) for key in STAGES}
+    excess = out["rms_q_excess"]
+    out["q_excess_shrink_vs_calibrated"] = 1 - excess["final"] / excess["base"] if excess["base"] > 0 else 0.0
     return out
 
 
@@ -232,6 +241,11 @@ def cli_lines(record: dict[str, Any]) -> list[str]:
              f"RMS q gap: as given {g['start']['all'] / 1e3:.2f} kPa, calibrated base {g['base']['all'] / 1e3:.2f} kPa"
              + (f", extended {g['final']['all'] / 1e3:.2f} kPa "
                 f"({100 * record['gaps']['q_gap_shrink_vs_calibrated']:.0f} % smaller than calibrated)"
+                if record["verdict"] == "effect" else ""),
+             f"  noise alone leaves {record['gaps']['rms_q_noise'] / 1e3:.2f} kPa RMS; the excess over it: calibrated "
+             f"{record['gaps']['rms_q_excess']['base'] / 1e3:.2f} kPa"
+             + (f", extended {record['gaps']['rms_q_excess']['final'] / 1e3:.2f} kPa "
+                f"({100 * record['gaps']['q_excess_shrink_vs_calibrated']:.0f} % smaller)"
                 if record["verdict"] == "effect" else "")]
     for row in record["fitted"]:
         se = f" ± {row['stderr']:.3g}" if row.get("stderr") is not None else ""

@@ -148,6 +148,8 @@ def run_matrix(spec_path: Path, out: Path, sigma3: list[float], quick: bool = Fa
             "verdict": record["verdict"], "confidence": record["confidence"], "outcome": outcome(case, record),
             "rms_q_base_kPa": gaps["base"]["all"] / 1e3, "rms_q_final_kPa": gaps["final"]["all"] / 1e3,
             "q_gap_shrink": record["gaps"]["q_gap_shrink_vs_calibrated"] if record["verdict"] == "effect" else 0.0,
+            "rms_q_noise_kPa": record["gaps"]["rms_q_noise"] / 1e3,
+            "q_excess_shrink": record["gaps"]["q_excess_shrink_vs_calibrated"] if record["verdict"] == "effect" else 0.0,
             "runs_started": record["runs"]["started"], "runs_reused": record["runs"]["reused"],
             "diagnose_s": record["runs"]["wall_seconds"], "synth_s": t_synth,
         })
