@@ -30,7 +30,7 @@ sys.path.insert(0, str(ROOT))
 from orchestrator.api import run_loaded  # noqa: E402
 from orchestrator.membrane_setup import membrane_setup  # noqa: E402
 from orchestrator.plan import make_plan  # noqa: E402
-from orchestrator.specio import load_spec, parse_spec, rebuild, spec_to_dict  # noqa: E402
+from orchestrator.specio import load_spec, membrane_and_wall, parse_spec, rebuild, spec_to_dict  # noqa: E402
 
 CONFIG = ROOT / "configs" / "smoke_membrane.yaml"
 SMOKE = ROOT / "configs" / "smoke.yaml"
@@ -54,12 +54,7 @@ def same_packing_pair(spec):
     """(membrane spec, wall spec): the membrane run's isotropic wall and the wall run's wall are both
     configs/smoke.yaml's soft Lamé wall (near-constant confinement), so the two runs are identical
     up to the installation of the membrane."""
-    lame = spec_to_dict(load_spec(SMOKE))["boundary"]
-    data = spec_to_dict(spec)
-    data["boundary"]["isotropic_wall"] = lame
-    membrane = parse_spec(data, "membrane copy")
-    wall = parse_spec(dict(data, name=data["name"] + "_wall", boundary=lame), "wall copy")
-    return membrane, wall
+    return membrane_and_wall(spec, load_spec(SMOKE))
 
 
 def main() -> None:

@@ -146,3 +146,14 @@ def spec_hash(spec: Spec) -> str:
         generation["file"] = hashlib.sha256(Path(generation["file"]).read_bytes()).hexdigest()
     blob = json.dumps(data, sort_keys=True, separators=(",", ":")).encode()
     return hashlib.sha256(blob).hexdigest()[:8]
+
+
+def membrane_and_wall(membrane: Spec, wall: Spec) -> tuple[Spec, Spec]:
+    """A membrane test and its rigid-wall twin on the same packing: both take ``wall``'s Lamé
+    wall (the membrane run as its isotropic wall), so the two runs are identical up to the
+    installation of the membrane; the twin is named ``<name>_wall``."""
+    lame = spec_to_dict(wall)["boundary"]
+    data = spec_to_dict(membrane)
+    data["boundary"]["isotropic_wall"] = lame
+    return (parse_spec(data, "membrane copy"),
+            parse_spec(dict(data, name=data["name"] + "_wall", boundary=lame), "wall copy"))

@@ -1,0 +1,39 @@
+"""Issue 4: on the same packings, membrane and Lamé-wall runs agree on the initial modulus and on
+peak q within 15 % (real solvers, smoke sample, five packing seeds per engine).
+
+One packing of 389 grains cannot tell a boundary effect of a few per cent from packing scatter
+(per seed, the peak-q ratio spans 0.86-1.19 and the E_i ratio 0.73-1.26), so the criterion is
+on the mean ratio membrane / wall over five packings. Each pair is identical up to the
+installation of the membrane (``specio.membrane_and_wall``); bench/membrane_vs_wall.py prints
+the same figures."""
+
+from __future__ import annotations
+
+import json
+import statistics
+
+import pytest
+
+from orchestrator.specio import load_spec, membrane_and_wall, rebuild
+
+from .conftest import ENGINE_MARKS, ROOT
+
+SEEDS = (7, 8, 9, 10, 11)
+TOLERANCE = 0.15
+ENGINES = [pytest.param(e, marks=[m, pytest.mark.solver]) for e, m in ENGINE_MARKS.items()]
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_membrane_and_lame_wall_agree_on_initial_modulus_and_peak_q(engine, tmp_path):
+    from orchestrator.api import run_loaded
+
+    wall = load_spec(ROOT / "configs" / "smoke.yaml")
+    ratios: dict[str, list[float]] = {"youngs_modulus_initial": [], "peak_q": []}
+    for seed in SEEDS:
+        spec = rebuild(load_spec(ROOT / "configs" / "smoke_membrane.yaml"), {"engine": engine, "seed": seed})
+        summaries = [json.loads((run_loaded(member, tmp_path, quiet=True).path / "summary.json").read_text())
+                     for member in membrane_and_wall(spec, wall)]
+        for key in ratios:
+            ratios[key].append(summaries[0][key] / summaries[1][key])
+    for key, values in ratios.items():
+        assert statistics.mean(values) == pytest.approx(1.0, abs=TOLERANCE), (key, values)
