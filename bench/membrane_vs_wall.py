@@ -3,12 +3,12 @@ flexible membrane, "membrane and Lamé-wall runs agree on the initial modulus an
 15 %").
 
 For each engine and seed, configs/smoke_membrane.yaml runs with the membrane and with the soft
-Lamé wall of configs/smoke.yaml in its place (bench_membrane.same_packing_pair: identical up to the
+Lamé wall of configs/smoke.yaml in its place (specio.membrane_and_wall: identical up to the
 installation of the membrane). Prints per seed E_i, E50, peak q and q at 5 % for both, their
 ratios membrane / wall, and the mean and standard deviation of each ratio over the seeds: one seed
 of a 389-grain sample is not enough to tell a boundary effect from packing scatter.
 
-Usage: python bench/membrane_vs_wall.py [--engines liggghts yade] [--seeds 7 8 9] [--runs-dir DIR]
+Usage: python bench/membrane_vs_wall.py [--engines liggghts yade] [--seeds 7 8 9 10 11] [--runs-dir DIR]
 """
 
 from __future__ import annotations
@@ -46,7 +46,7 @@ def measures(run_dir: Path) -> dict[str, float]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--engines", nargs="+", default=["liggghts", "yade"])
-    parser.add_argument("--seeds", nargs="+", type=int, default=[7, 8, 9])
+    parser.add_argument("--seeds", nargs="+", type=int, default=[7, 8, 9, 10, 11])  # tests/test_membrane_vs_wall.py's
     parser.add_argument("--runs-dir", type=Path, default=None)
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:

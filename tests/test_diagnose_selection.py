@@ -183,8 +183,8 @@ def test_paired_delta_chi2_noise_matches_simulation_and_is_smaller_on_common_pac
 
 
 def test_a_decision_that_fails_only_the_noise_margin_asks_for_more_seeds():
-    """ΔBIC −27.6 at K = 4 with a DEM-noise sd of 9.1 needs −33.3: sd falls as 1/sqrt(K), so
-    K' = 4 (3 × 9.1 / 21.6)² + 1 = 8 seeds would meet it; none for a clear, a hopeless or a
+    """ΔBIC −27.9 at K = 4 with a DEM-noise sd of 9.1 needs −33.3: sd falls as 1/sqrt(K), so
+    K' = ceil(4 (3 × 9.1 / 21.9)²) + 1 = 8 seeds would meet it; none for a weak or a
     left-out-worse decision, or beyond the cap."""
     from orchestrator.diagnose.workflow import _seeds_needed
 
@@ -195,4 +195,3 @@ def test_a_decision_that_fails_only_the_noise_margin_asks_for_more_seeds():
     weak = decide(100.0, 2, 97.0, 3, 60.0, loo_base=80.0, loo_ext=60.0, at_null=False, noise_sd=9.1)
     worse_left_out = decide(100.0, 2, 68.0, 3, 60.0, loo_base=60.0, loo_ext=80.0, at_null=False, noise_sd=9.1)
     assert _seeds_needed([weak, worse_left_out, None], 4, 6.0, 10) == 0
-

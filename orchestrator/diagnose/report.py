@@ -79,7 +79,8 @@ def candidate_rows(d: Diagnosis) -> list[dict[str, Any]]:
                      "chi2": c.fit.chi2 if c.fit else None, "delta_bic": dec.delta_bic if dec else None,
                      "noise_correlation": c.noise_correlation if dec else None,
                      "loo_base": dec.loo_base if dec else None, "loo_extended": dec.loo_extended if dec else None,
-                     "similar_to": ", ".join(c.similar_to), "reasons": "; ".join(c.reasons)})
+                     "similar_to": ", ".join(c.similar_to),
+                     "reasons": "; ".join(c.reasons + list(dec.reasons if dec else ()))})
     for name, reason in d.skipped.items():
         rows.append({"effect": name, "title": LIBRARY[name].title, "status": "left out", "reasons": reason})
     return rows

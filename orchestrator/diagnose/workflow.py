@@ -80,7 +80,7 @@ class Candidate:
     value: Optional[float] = None
     stderr: Optional[float] = None
     status: str = "not ranked"
-    reasons: list[str] = field(default_factory=list)
+    reasons: list[str] = field(default_factory=list)  # ranking and seeding notes; the decision's are in decision
     similar_to: list[str] = field(default_factory=list)
     noise_correlation: float = 0.0  # of its refit's DEM noise with the base's (same packing seeds)
 
@@ -373,27 +373,28 @@ def diagnose(base: Spec, measured_paths: Sequence[str | Path], runs_root: Path,
     # ---- confirmation on fresh seeds: the decisions and the gaps do not reuse the selection's luck
     k_model = options.seeds
     refit_thetas = [ctx.theta(pn, r.x) for (pn, _), r in zip(problems, results)]
-    if options.confirm_seeds > 0:
-        new_seeds = [base.seed + k_model + i for i in range(options.confirm_seeds)]
+
+    def add_seeds(more: int) -> None:
+        """Re-evaluate the base and every refit with ``more`` fresh seeds (all state that depends on K)."""
+        nonlocal base_fit, results, noise, w, loo_base, k_model
+        new_seeds = [base.seed + k_model + i for i in range(more)]
+        k_model += more
         base_fit, results, noise = _confirm(ctx, [theta_base] + refit_thetas, [base_fit] + results, new_seeds,
-                                            kept, groups, sigma_meas, k_model + len(new_seeds))
-        k_model += len(new_seeds)
+                                            kept, groups, sigma_meas, k_model)
         w = noise.weight
         loo_base = loo_chi2(base_fit.model, y_meas, w, blocks, lo, hi)
+
+    if options.confirm_seeds > 0:
+        add_seeds(options.confirm_seeds)
     accepted = _decide_all(ctx, by_name, refit_names, problems, results, base_fit, theta_base, noise, kept,
                            blocks, loo_base, k_model, len(names))
     # ---- a marginal decision (the evidence is there, the DEM noise margin cannot yet tell) gets more seeds
     more = 0 if accepted else _seeds_needed([by_name[n].decision for n in refit_names], k_model,
                                             options.bic_threshold, options.max_seeds)
     if more:
-        new_seeds = [base.seed + k_model + i for i in range(more)]
-        base_fit, results, noise = _confirm(ctx, [theta_base] + refit_thetas, [base_fit] + results, new_seeds,
-                                            kept, groups, sigma_meas, k_model + more)
-        k_model += more
-        w = noise.weight
-        loo_base = loo_chi2(base_fit.model, y_meas, w, blocks, lo, hi)
         for n in refit_names:
-            by_name[n].reasons.append(f"marginal at {k_model - more} seeds: decided again on {k_model}")
+            by_name[n].reasons.append(f"marginal at {k_model} seeds: decided again on {k_model + more}")
+        add_seeds(more)
         accepted = _decide_all(ctx, by_name, refit_names, problems, results, base_fit, theta_base, noise, kept,
                                blocks, loo_base, k_model, len(names))
     pred_base = kept.get(_key(theta_base), pred_base)
@@ -526,8 +527,6 @@ def _decide_all(ctx: "_Context", by_name: dict[str, Candidate], refit_names: lis
         c.decision = decide(base_fit.chi2, k_base, res.chi2, len(p_names), noise.n_eff_total, loo_base,
                             loo_ext, at_null, options.bic_threshold, sd, c.noise_correlation)
         c.status = "accepted" if c.decision.accepted else "rejected"
-        c.reasons = [r for r in c.reasons if not r.startswith(("ΔBIC", "left-out", "fitted value at"))]
-        c.reasons.extend(c.decision.reasons)
         if c.decision.accepted:
             accepted.append(name)
     return accepted
