@@ -46,6 +46,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
               f"E_initial = {summary['youngs_modulus_initial'] / 1e6:.1f} MPa")
         print(f"  summary: {run.path / 'summary.json'}")
         print(f"  plot:    {run.path / 'plot.png'}")
+        for warning in status.get("warnings") or []:
+            print(f"  warning: {warning}", file=sys.stderr)
     return 0
 
 
@@ -148,6 +150,7 @@ def _cmd_diagnose(args: argparse.Namespace) -> int:
                       top=args.top, effects=args.effects, exclude=args.exclude or (),
                       include_expensive=args.include_expensive, bic_threshold=args.bic_threshold,
                       pairs=args.pairs, confirm_seeds=args.confirm_seeds, max_seeds=args.max_seeds,
+                      gap_seeds=args.gap_seeds,
                       workers=args.workers, dask=args.dask, timeout=args.timeout)
     result = diagnose(load_spec(args.spec), args.measured, Path(args.runs_dir), options)
     for line in cli_lines(write_report(result, Path(args.out))):
@@ -219,7 +222,8 @@ def _add_diagnose_parsers(sub: argparse._SubParsersAction) -> None:
                         "its height; default: the spec's sample, no height stated")
     p.add_argument("--noise", default="q=1%,eps_v=1e-4,corr=0.01", help="q=<Pa|%%>,eps_v=<strain>,corr=<strain>")
     p.add_argument("--seed", type=int, default=None, help="packing seed of the truth (default: spec seed + 1000)")
-    p.add_argument("--scale", type=float, default=1.26, help="sample size factor of the truth (other grain count)")
+    p.add_argument("--scale", type=float, default=1.26,  # orchestrator.diagnose.synth.DEFAULT_SCALE
+                   help="sample size factor of the truth (other grain count)")
     p.add_argument("--every", type=int, default=2, help="keep every n-th output row")
     p.add_argument("--rng-seed", type=int, default=0, help="seed of the noise")
     p.add_argument("--truth", default=None, help="where to write the truth (default OUT/truth.json)")
@@ -242,6 +246,9 @@ def _add_diagnose_parsers(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--include-expensive", action="store_true", help="also the expensive effects (membrane)")
     p.add_argument("--bic-threshold", type=float, default=6.0)
     p.add_argument("--confirm-seeds", type=int, default=2, help="fresh seeds for the final decisions")
+    p.add_argument("--gap-seeds", type=int, default=12,
+                   help="with an effect named, rerun the base and the extended model up to this many seeds "
+                        "for the gaps of the report (0: the decision's seeds only)")
     p.add_argument("--max-seeds", type=int, default=10,
                    help="a decision that fails only the DEM-noise margin may add fresh seeds up to this many "
                         "per point (0: never)")

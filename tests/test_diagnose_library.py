@@ -9,8 +9,8 @@ from orchestrator.diagnose.effects import LIBRARY, PLATEN_KEY, default_candidate
 from orchestrator.diagnose.observation import Curve
 from orchestrator.diagnose.parameters import base_parameters, get_path
 from orchestrator.diagnose.runs import Condition, Evaluator
-from orchestrator.diagnose.synth import (Noise, parse_effects, parse_noise, synth_conditions, truth_specs,
-                                         write_measured)
+from orchestrator.diagnose.synth import (Noise, apparatus_effects, parse_effects, parse_noise, synth_conditions,
+                                         truth_specs, write_measured)
 from orchestrator.diagnose.transforms import apparatus_compliance, membrane_restraint
 from orchestrator.errors import SpecError
 from orchestrator.measured import read_measured
@@ -142,6 +142,19 @@ def test_synth_truth_specs_differ_in_seed_and_count():
     assert [s.stages.isotropic.sigma3 for s in specs] == [60e3, 100e3]
     assert all(s.seed != base.seed and s.contact.rolling_friction == 0.04 for s in specs)
     assert particle_count(specs[0]) > 1.2 * particle_count(base)
+
+
+def test_synth_applies_apparatus_effects_on_the_nominal_sample():
+    """The truth's sample is scaled up, but the measured file describes the nominal sample: the
+    membrane correction uses the nominal diameter, so the model can recover the hidden E_m t_m."""
+    base = load_spec(SMOKE)
+    truth = truth_specs(base, {"membrane_restraint": 2000.0}, [1e5], base.seed + 1000, 1.59)[0]
+    assert truth.sample.diameter == pytest.approx(1.59 * base.sample.diameter)
+    curve = Curve(np.array([0.0, 0.05, 0.1]), np.array([0.0, 1e5, 1.2e5]), np.zeros(3))
+    measured = apparatus_effects(curve, {"membrane_restraint": 2000.0, "rolling_resistance": 0.1}, base)
+    added = 4 * 2000.0 * curve.eps_a / base.sample.diameter  # rolling resistance is a spec effect: no change here
+    np.testing.assert_allclose(measured.q - curve.q, added)
+    assert measured.q[-1] - curve.q[-1] > 4 * 2000.0 * 0.1 / truth.sample.diameter * 1.5
 
 
 def test_synth_options_and_file_format(tmp_path):

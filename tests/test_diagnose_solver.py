@@ -43,7 +43,7 @@ def _synth_and_diagnose(tmp_path, runs_root, effect):
     start = time.perf_counter()
     out = tmp_path / "out"
     assert main(["diagnose", "--spec", str(SMOKE), "--measured", *files, "--out", str(out),
-                 "--runs-dir", str(runs_root), "--workers", "2"]) == 0
+                 "--runs-dir", str(runs_root), "--workers", "2", "--gap-seeds", "8"]) == 0
     record = json.loads((out / "diagnosis.json").read_text())
     print(f"\n{effect or 'no effect'}: {record['verdict']}: {record['message']}; runs {record['runs']['started']} "
           f"started / {record['runs']['reused']} reused, {time.perf_counter() - start:.0f} s; "
@@ -57,6 +57,7 @@ def test_hidden_rolling_resistance_is_named_and_the_gap_shrinks(tmp_path, runs_r
     assert record["verdict"] == "effect" and record["named_effects"] == ["rolling_resistance"]
     gaps = record["gaps"]["rms_q"]
     assert gaps["final"]["all"] <= 0.5 * gaps["base"]["all"]  # the q gap of the calibrated base halves at least
+    assert record["runs"]["gap_seeds"] == 8  # the gaps compare means over 8 seeds (the decision's 4 and 4 fresh)
     extended = load_spec(out / "extended.yaml")
     assert extended.contact.rolling_friction and extended.contact.rolling_friction > 0
     rolling = next(c for c in record["candidates"] if c["effect"] == "rolling_resistance")

@@ -117,3 +117,24 @@ def test_an_effect_missing_from_the_library_is_not_claimed(tmp_path, analytic):
                                workflow.Options(exclude=["rolling_resistance"]))
     assert "rolling_resistance" not in result.accepted
     assert not (result.verdict == "effect" and result.confidence == "high"), result.message
+
+
+def test_the_gaps_are_measured_on_more_seeds_and_the_decision_stays(tmp_path, analytic):
+    """With an effect named, the base and the final model are rerun on fresh seeds for the gaps: the
+    curves of the report are means over gap_seeds seeds, the noise floor of the gaps falls with K,
+    and the decision (made on the decision's seeds) is the same as without the rerun."""
+    base = load_spec(SMOKE)
+    files = _measured(tmp_path, base, 0.08)
+    few = workflow.diagnose(base, files, tmp_path / "runs_a", workflow.Options(gap_seeds=0))
+    many = workflow.diagnose(base, files, tmp_path / "runs_b", workflow.Options(gap_seeds=8))
+    assert many.accepted == few.accepted == ["rolling_resistance"]
+    assert many.chi2 == pytest.approx(few.chi2)
+    k = few.runs["gap_seeds"]
+    assert k == 4 and many.runs["gap_seeds"] == 8
+    for stage in ("base", "final"):
+        assert [len(block) for block in few.predictions[stage].curves] == [k] * 3
+        assert [len(block) for block in many.predictions[stage].curves] == [8] * 3
+    assert many.runs["started"] == few.runs["started"] + 2 * 3 * (8 - k)
+    rows = many.layout.mask(kind="q")
+    assert np.mean(many.noise_of_gaps.sigma[rows]) < np.mean(few.noise_of_gaps.sigma[rows])
+    assert not np.allclose(many.vectors["final"], few.vectors["final"])  # the means moved with the new seeds

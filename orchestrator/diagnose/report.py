@@ -99,7 +99,7 @@ def gap_numbers(d: Diagnosis) -> dict[str, Any]:
     # curve by the RMS of σ (the measured sample's own packing, the model's K-seed mean, the stated
     # uncertainty); the excess over it is what a missing effect can explain
     rows = d.layout.mask(kind="q")
-    noise_rms = float(np.sqrt(np.mean(d.noise.sigma[rows] ** 2))) if rows.any() else float("nan")
+    noise_rms = float(np.sqrt(np.mean(d.noise_of_gaps.sigma[rows] ** 2))) if rows.any() else float("nan")
     out["rms_q_noise"] = noise_rms
     out["rms_q_excess"] = {key: float(np.sqrt(max(q[key]["all"] ** 2 - noise_rms**2, 0.0))) for key in STAGES}
     excess = out["rms_q_excess"]

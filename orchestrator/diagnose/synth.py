@@ -4,7 +4,7 @@ The truth is the given spec with library effects switched on (``--effect NAME=VA
 with a different packing seed (default: the spec's seed + 1000) and a different particle
 count (the sample's diameter and height scaled by ``--scale``, default 1.26, at the same
 porosity: twice the grains, so the truth is less noisy than one model run) at every σ3. Each run's shear curve (transform effects
-applied) is sampled every ``every``-th output row, and Gaussian noise correlated along the
+applied on the nominal sample, :func:`apparatus_effects`) is sampled every ``every``-th output row, and Gaussian noise correlated along the
 strain (exp(−|Δεa|/corr)) is added to q and εv. The files are in the measured-data format
 (:mod:`orchestrator.measured`) with ``# sigma3 = ... kPa`` and the stated uncertainty in
 ``q_err`` and ``eps_v_err``. The truth (spec, effects, seed, counts, noise) goes to a separate
@@ -41,6 +41,7 @@ from .parameters import set_path
 from .runs import read_curve
 
 DEFAULT_NOISE = "q=1%,eps_v=1e-4,corr=0.01"
+DEFAULT_SCALE = 1.26  # the truth's sample size factor: twice the grains at the same porosity
 
 
 @dataclass(frozen=True)
@@ -141,6 +142,17 @@ def truth_specs(base: Spec, effects: dict[str, float], sigma3: Sequence[float], 
     return specs
 
 
+def apparatus_effects(curve: Curve, effects: dict[str, float], nominal: Spec) -> Curve:
+    """The truth's curve as the apparatus would measure it: the transform effects applied on the
+    nominal sample that the measured file describes (the membrane correction 4 E_m t_m εa / D with
+    the nominal D, not the truth's D × scale), so a model of the nominal sample can recover the
+    hidden value itself."""
+    for name, value in effects.items():
+        if LIBRARY[name].kind == "transform":
+            curve = LIBRARY[name].apply_curve(curve, value, nominal)
+    return curve
+
+
 def sample_curve(curve: Curve, every: int) -> Curve:
     """Every ``every``-th point (the first at εa = 0 exactly)."""
     idx = np.arange(0, len(curve.eps_a), max(1, every))
@@ -163,7 +175,7 @@ def write_measured(path: Path, curve: Curve, sigma3: float, q_err: float, v_err:
 
 
 def synth(base: Spec, effects: dict[str, float], sigma3: Sequence[float], out: Path, runs_root: Path,
-          noise: Noise = Noise(), seed: Optional[int] = None, scale: float = 1.26, every: int = 2,
+          noise: Noise = Noise(), seed: Optional[int] = None, scale: float = DEFAULT_SCALE, every: int = 2,
           rng_seed: int = 0, workers: Optional[int] = None, truth_path: Optional[Path] = None,
           heights: Optional[Sequence[float]] = None) -> dict:
     """Run the truth, write one measured file per test (σ3, or σ3 × heights) and the separate
@@ -189,11 +201,7 @@ def synth(base: Spec, effects: dict[str, float], sigma3: Sequence[float], out: P
             raise CttError(f"ctt synth: the truth run at sigma3 = {s:g} Pa"
                            + ("" if h is None else f", height = {h:g} m") + f" failed: {member.get('reason')}")
         run_dir = Path(member["run_dir"])
-        curve = read_curve(run_dir)
-        for name, value in effects.items():
-            if LIBRARY[name].kind == "transform":
-                curve = LIBRARY[name].apply_curve(curve, value, spec)
-        curve = sample_curve(curve, every)
+        curve = sample_curve(apparatus_effects(read_curve(run_dir), effects, base), every)
         q_sigma = noise.q_sigma(float(np.max(curve.q)))
         q = curve.q + correlated_noise(curve.eps_a, q_sigma, noise.corr, rng)
         v = curve.eps_v + correlated_noise(curve.eps_a, noise.eps_v, noise.corr, rng)  # type: ignore[operator]

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import argparse
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Optional
 
@@ -24,7 +24,7 @@ from ..runner import sigterm_stops_solvers
 from ..specio import load_spec, rebuild
 from .effects import LIBRARY
 from .report import write_report
-from .synth import Noise, synth
+from .synth import DEFAULT_SCALE, Noise, synth
 from .workflow import Options, diagnose
 
 #: weak and strong value of each hidden effect. The strong one is meant to open a q gap well above
@@ -38,6 +38,14 @@ STRENGTHS = {
     "membrane_restraint": (600.0, 2000.0),
     "apparatus_compliance": (3e-8, 8e-8),
 }
+
+
+#: the truth's sample: 1.26 x the model's in diameter and height, twice the grains. A larger truth
+#: (1.59, 4 x the grains) was measured not to lower the null cases' q gap (9.9 / 11.3 kPa against
+#: 11.8 / 9.1) and made rolling resistance harder to fit (the larger sample is stronger than the
+#: model's small one can be made: q gap 57 -> 25 kPa against 54 -> 17): the size effect outweighs
+#: the lower packing scatter
+TRUTH_SCALE = DEFAULT_SCALE
 
 
 @dataclass
@@ -121,7 +129,9 @@ def outcome(case: Case, record: dict) -> str:
 
 
 def run_matrix(spec_path: Path, out: Path, sigma3: list[float], quick: bool = False,
-               only: Optional[list[str]] = None, workers: Optional[int] = None) -> pd.DataFrame:
+               only: Optional[list[str]] = None, workers: Optional[int] = None,
+               truth_scale: float = TRUTH_SCALE, options: Optional[Options] = None) -> pd.DataFrame:
+    options = options or Options()
     base = load_spec(spec_path)
     runs = out / "runs"
     rows = []
@@ -132,9 +142,9 @@ def run_matrix(spec_path: Path, out: Path, sigma3: list[float], quick: bool = Fa
         data = out / case.label / "data"
         case_base = rebuild(base, case.base_update) if case.base_update else base
         truth = synth(case_base, case.effects, case.sigma3 or sigma3, data, runs, Noise(), seed=base.seed + case.seed_offset,
-                      workers=workers, truth_path=out / case.label / "truth.json", heights=case.heights)
+                      scale=truth_scale, workers=workers, truth_path=out / case.label / "truth.json", heights=case.heights)
         t_synth = time.perf_counter() - start
-        result = diagnose(case_base, truth["files"], runs, Options(exclude=case.exclude, workers=workers))
+        result = diagnose(case_base, truth["files"], runs, replace(options, exclude=case.exclude, workers=workers))
         record = write_report(result, out / case.label / "diagnosis")
         gaps = record["gaps"]["rms_q"]
         rows.append({
@@ -180,12 +190,18 @@ def main(argv: Optional[list[str]] = None) -> int:
     parser.add_argument("--quick", action="store_true", help="strong strengths only")
     parser.add_argument("--only", nargs="+", default=None, help="only these case labels")
     parser.add_argument("--workers", type=int, default=None)
+    parser.add_argument("--refit-iterations", type=int, default=Options.refit_iterations)
+    parser.add_argument("--gap-seeds", type=int, default=Options.gap_seeds)
+    parser.add_argument("--truth-scale", type=float, default=TRUTH_SCALE,
+                        help=f"size factor of the truth's sample (default {TRUTH_SCALE}: twice the grains)")
     args = parser.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
     with sigterm_stops_solvers():  # a killed matrix stops its solvers (no orphans), statuses say why
-        table = run_matrix(Path(args.spec), out, args.sigma3, args.quick, args.only, args.workers)
+        table = run_matrix(Path(args.spec), out, args.sigma3, args.quick, args.only, args.workers,
+                           args.truth_scale, Options(refit_iterations=args.refit_iterations,
+                                                     gap_seeds=args.gap_seeds))
     cols = ["case", "true", "excluded", "named", "verdict", "confidence", "outcome", "rms_q_base_kPa",
             "rms_q_final_kPa", "runs_started", "diagnose_s"]
     print()

@@ -13,7 +13,10 @@
 6. Confirm the calibrated base and every refit on fresh seeds; decide with ΔBIC beyond the DEM
    noise and the left-out test (:mod:`.selection`); flag effects the data cannot tell apart;
    optionally try the best pair together (``Options.pairs``).
-7. The verdict, the extended spec and the gap numbers (:class:`Diagnosis`).
+7. The verdict, the extended spec and the gap numbers (:class:`Diagnosis`). With an effect named,
+   the calibrated base and the final model are rerun up to ``Options.gap_seeds`` seeds, so that
+   the gaps compare the measured curves with the models' expected curves, not with a few seeds'
+   luck (:func:`_gap_means`).
 """
 
 from __future__ import annotations
@@ -58,6 +61,7 @@ class Options:
     pairs: bool = False  # also refit the two best accepted effects together
     confirm_seeds: int = 2  # fresh seeds added to the final points before deciding
     max_seeds: int = 10  # a marginal decision may add fresh seeds up to this many per point (0: never)
+    gap_seeds: int = 12  # with an effect named, the base and the final model are rerun up to this many seeds for the gaps
     top: int = 2
     effects: Optional[Sequence[str]] = None  # None: every usable library entry
     exclude: Sequence[str] = ()
@@ -112,6 +116,11 @@ class Diagnosis:
     runs: dict[str, Any]
     final_stderr: dict[str, float] = field(default_factory=dict)
     pair: Optional[dict[str, Any]] = None
+    gap_noise: Optional[NoiseModel] = None  # the noise model of the gaps' K (gap_seeds), when rerun
+
+    @property
+    def noise_of_gaps(self) -> NoiseModel:
+        return self.gap_noise or self.noise
 
     @property
     def n_eff(self) -> float:
@@ -462,12 +471,19 @@ def diagnose(base: Spec, measured_paths: Sequence[str | Path], runs_root: Path,
         message = (f"no candidate effect explains the remaining gap (χ²/n_eff = {chi2_base_per:.2f} after "
                    f"calibrating the base); the missing physics is not in the library")
     vectors = {"start": y_start, "base": base_fit.y, "final": final_fit.y}  # type: ignore[union-attr]
+    gap_noise, k_gaps = None, k_model
+    if verdict == "effect" and options.gap_seeds > k_model:
+        pred_base, pred_final, vectors, gap_noise = _gap_means(ctx, theta_base, theta_final, kept, vectors,
+                                                               base.seed + k_model, options.gap_seeds - k_model,
+                                                               groups, sigma_meas)
+        k_gaps = options.gap_seeds
     chi2 = {"start": float(np.sum(noise.whiten(y_start, y_meas) ** 2)), "base": base_fit.chi2,
             "final": final_fit.chi2}  # type: ignore[union-attr]
     stats = ctx.evaluator.stats
     runs = {"started": stats.started, "reused": stats.reused, "failed": stats.failed, "batches": stats.batches,
             "solver_wall_seconds": stats.wall_seconds, "wall_seconds": time.perf_counter() - t_start,
             "seeds": ctx.evaluator.seeds, "confirm_seeds": [base.seed + options.seeds + i for i in range(k_model - options.seeds)],
+            "gap_seeds": k_gaps,
             "sigma3": ctx.evaluator.sigma3, "workers": options.workers}
     if any(c.height is not None or c.diameter is not None for c in ctx.evaluator.tests):
         runs["height"] = [c.height for c in ctx.evaluator.tests]
@@ -476,7 +492,33 @@ def diagnose(base: Spec, measured_paths: Sequence[str | Path], runs_root: Path,
                      base_se, {"start": first[0], "base": pred_base, "final": pred_final}, vectors, chi2, cands,
                      skipped, [n for n in (pair["effects"] if pair and pair["accepted"] else accepted[:1])]
                      if verdict == "effect" else [], verdict, message, confidence, indistinct, runs, final_se,
-                     {k: v for k, v in pair.items() if k != "fit"} if pair else None)
+                     {k: v for k, v in pair.items() if k != "fit"} if pair else None, gap_noise)
+
+
+def _gap_means(ctx: "_Context", theta_base: Theta, theta_final: Theta, kept: dict[tuple, Prediction],
+               vectors: dict[str, np.ndarray], first_seed: int, more: int, groups: list[np.ndarray],
+               sigma_meas: np.ndarray) -> tuple[Prediction, Prediction, dict[str, np.ndarray], NoiseModel]:
+    """The calibrated base and the final model rerun on ``more`` fresh seeds, for the gaps.
+
+    The gap a user reads is measured minus the model's expected curve; a mean over the decision's few
+    seeds adds σ_seed/√K of the model's own scatter to both the base's gap and the final one, which
+    hides how much of the gap the effect closes. The decisions are not revisited (their χ² and
+    margins stay those of the decision's seeds); only the curves and gaps of the report use these."""
+    layout, y_meas = ctx.layout, ctx.y_meas  # type: ignore[attr-defined]
+    seeds = [first_seed + i for i in range(more)]
+    thetas = [theta_base, theta_final]
+    fresh = ctx.evaluator.evaluate(thetas, "gaps", seeds)
+    preds = []
+    for t, f in zip(thetas, fresh):
+        old = kept.get(_key(t))
+        preds.append(f if old is None else old.merged(f) if f.ok else old)
+    out = dict(vectors)
+    for key, pred in zip(("base", "final"), preds):
+        y = _vectors(layout, pred)[0]
+        if y is not None:
+            out[key] = y
+    k = min(len(c) for c in preds[0].curves)
+    return preds[0], preds[1], out, build_noise(layout, y_meas, sigma_meas, groups, k)
 
 
 def _confirm(ctx: "_Context", thetas: list[Theta], fits: list[FitResult], new_seeds: list[int],
