@@ -69,6 +69,17 @@ def with_engine(spec: Spec, engine: Optional[str], source: str) -> Spec:
     return parse_spec(merge(spec_to_dict(spec), {"engine": engine}), source)
 
 
+def result_warnings(summary: dict) -> list[str]:
+    """Warnings about what a finished run's results show (the solver's own are in its stdout)."""
+    out = []
+    invaded = summary.get("membrane_invaded_spheres_max", 0)
+    if invaded:
+        out.append(f"CTT_WARNING membrane: up to {invaded} free membrane spheres sank more than one grain diameter "
+                   "into the sample (the bonded lattice opened under the cell pressure: stiffer bonds, smaller "
+                   "membrane spheres or a lower sigma3; README, flexible membrane)")
+    return out
+
+
 def finish(run: RunDir) -> tuple[pd.DataFrame, dict]:
     """Parse a run directory and write results.csv, summary.json and plot.png."""
     table = parse_run(run.path)
@@ -146,7 +157,7 @@ def run_loaded(spec: Spec, runs_root: Path, *, source: str = "<spec>", force: bo
     finally:
         close()
     try:
-        finish(run)
+        _, summary = finish(run)
     except CttError as exc:
         run.write_status(state="failed", reason=f"parsing failed: {exc}")
         raise
@@ -155,6 +166,7 @@ def run_loaded(spec: Spec, runs_root: Path, *, source: str = "<spec>", force: bo
     version = version_from_output(spec.engine, stdout) or solver_version(spec.engine)
     run.write_status(solver_version=version)
     warnings = [line.strip() for line in stdout.splitlines() if line.startswith(("CTT_WARNING", "WARNING"))]
+    warnings += result_warnings(summary)
     run.write_status(state="finished", reason=None, solver_seconds=solver_seconds, warnings=warnings,
                      total_seconds=time.perf_counter() - wall_start)
     return run

@@ -96,6 +96,10 @@ def test_no_grain_leaves_the_membrane_and_no_bond_breaks(membrane_run):
     table = pd.read_csv(membrane_run.path / "membrane.csv")
     assert table["eps_a"].max() > 0.14  # sheared to 15 %
     assert (table["broken_bonds"] == 0).all()
+    # nor does the membrane sink into the sample: no free sphere more than a grain diameter inside
+    # (it does on this sample at sigma3 = 360 kPa in LIGGGHTS, beyond 10 % strain: README)
+    assert (table["invaded_spheres"] == 0).all()
+    assert json.loads((membrane_run.path / "summary.json").read_text())["membrane_invaded_spheres_max"] == 0
 
 
 @pytest.mark.solver

@@ -95,10 +95,28 @@ def membrane_table(run_dir: Path, table: pd.DataFrame) -> pd.DataFrame:
     deviator_force = merged["q"] * math.pi * merged["wall_radius"] ** 2
     merged["axial_share"] = merged["axial_force"] / deviator_force.where(deviator_force.abs() > 0)
     merged["broken_bonds"] = n_bonds - merged["intact_bonds"]
+    merged["invaded_spheres"] = invaded_spheres(run_dir, merged)
     columns = ["step", "eps_a", "axial_force", "axial_share", "grain_force_top_row", "grain_force_bottom_row",
-               "radial_force", "transmitted_pressure", "intact_bonds", "broken_bonds"]
+               "radial_force", "transmitted_pressure", "intact_bonds", "broken_bonds", "invaded_spheres"]
     extra = [c for c in ("pressure_error", "pressure_error_rms") if c in merged.columns]
     return merged[columns + extra]
+
+
+def invaded_spheres(run_dir: Path, rows: pd.DataFrame) -> np.ndarray:
+    """Per row (``step``, ``wall_radius``): the free membrane spheres whose centres lie more than one
+    mean grain diameter inside the sample's equal-volume radius. Pressed into the boundary grains, a
+    membrane dimples by up to about half a grain; deeper, the lattice has opened and spheres are
+    sinking into the sample's pores (the bonds are too soft for the cell pressure; the membrane no
+    longer confines). NaN where the membrane was not dumped."""
+    d_grain = float(json.loads((Path(run_dir) / "plan.json").read_text())["d_mean"])
+    free = np.asarray(membrane_record(run_dir)["end"]) == 0
+    positions = membrane_positions(run_dir)
+    out = np.full(len(rows), np.nan)
+    for k, (step, radius) in enumerate(zip(rows["step"].to_numpy(), rows["wall_radius"].to_numpy())):
+        pos = positions.get(int(step))
+        if pos is not None:
+            out[k] = float(np.count_nonzero(np.hypot(pos[free, 0], pos[free, 1]) < radius - d_grain))
+    return out
 
 
 def membrane_profiles(run_dir: Path, table: pd.DataFrame, strains: tuple[float, ...] = (0.0, 0.05, 0.10, 0.15)
@@ -246,6 +264,7 @@ def membrane_summary(own: pd.DataFrame, summary: dict) -> dict:
         "membrane_broken_bonds": int(own["broken_bonds"].iloc[-1]),
         "membrane_axial_share_at_peak": float(at_peak["axial_share"]),
         "membrane_transmitted_pressure_mean": float(own["transmitted_pressure"].mean()),
+        "membrane_invaded_spheres_max": int(np.nan_to_num(own["invaded_spheres"].max())) if "invaded_spheres" in own else 0,
     }
     if "pressure_error" in own.columns:
         out["membrane_pressure_error_max"] = float(own["pressure_error"].abs().max())
