@@ -138,3 +138,15 @@ def test_the_gaps_are_measured_on_more_seeds_and_the_decision_stays(tmp_path, an
     rows = many.layout.mask(kind="q")
     assert np.mean(many.noise_of_gaps.sigma[rows]) < np.mean(few.noise_of_gaps.sigma[rows])
     assert not np.allclose(many.vectors["final"], few.vectors["final"])  # the means moved with the new seeds
+
+
+def test_pairs_try_the_two_best_effects_together_and_keep_the_single_true_one(tmp_path, analytic):
+    """--pairs refits the two best accepted effects together against the best one refined as long;
+    on data with one hidden effect the pair must not win, and the named effect stays that one."""
+    base = load_spec(SMOKE)
+    result = workflow.diagnose(base, _measured(tmp_path, base, 0.08), tmp_path / "runs", workflow.Options(pairs=True))
+    assert result.pair is not None and set(result.pair["effects"]) == {"rolling_resistance", "membrane_restraint"}
+    assert not result.pair["accepted"] and result.pair["delta_bic"] > -6
+    assert result.verdict == "effect" and result.accepted == ["rolling_resistance"]
+    record = write_report(result, tmp_path / "out")
+    assert record["pair"]["effects"] == result.pair["effects"]
