@@ -124,8 +124,42 @@ class Terminated(KeyboardInterrupt):
     terminated ctt stops its solver and records why, as for Ctrl-C."""
 
 
+class Stopped(KeyboardInterrupt):
+    """Raised in a thread running a solver when a stop was requested (:func:`request_stop`)."""
+
+
+class _StopRequest:
+    """A stop every solver of this process obeys, whichever thread runs it (a series runs its
+    members in worker threads, and a signal reaches only the main thread)."""
+
+    def __init__(self) -> None:
+        self.event = threading.Event()
+        self.reason = ""
+
+
+_STOP = _StopRequest()
+
+
+def request_stop(reason: str) -> None:
+    """Stop every running solver at its next poll (and start no new one); their status records ``reason``."""
+    _STOP.reason = reason
+    _STOP.event.set()
+
+
+def clear_stop() -> None:
+    _STOP.event.clear()
+
+
+def stop_reason(stop: BaseException) -> str:
+    """The status reason for a stop: SIGTERM, Ctrl-C, or a stop requested from another thread."""
+    if isinstance(stop, Stopped):
+        return str(stop)
+    return "terminated (SIGTERM)" if isinstance(stop, Terminated) else "interrupted by the user"
+
+
 def raise_terminated(signum: int, frame: object) -> None:
-    """A SIGTERM handler (installed by the CLI)."""
+    """A SIGTERM handler (installed by the CLI): solvers in every thread stop, the main thread raises."""
+    request_stop("terminated (SIGTERM)")
     raise Terminated(f"signal {signum}")
 
 
@@ -137,17 +171,22 @@ def sigterm_stops_solvers() -> Iterator[None]:
     if threading.current_thread() is not threading.main_thread():
         yield
         return
+    clear_stop()
     previous = signal.signal(signal.SIGTERM, raise_terminated)
     try:
         yield
     finally:
         signal.signal(signal.SIGTERM, previous)
+        clear_stop()
 
 
 def execute(run: RunDir, command: SolverCommand, timeout: float,
             on_poll: Optional[Callable[[], None]] = None, poll_seconds: float = 0.5) -> float:
     """Run the solver in ``run.path``; return its wall time. Raise SolverFailed on any failure."""
     stdout_path, stderr_path = run.path / "stdout.txt", run.path / "stderr.txt"
+    if _STOP.event.is_set():
+        run.write_status(state="failed", reason=_STOP.reason)
+        raise Stopped(_STOP.reason)
     run.write_status(state="running", command=command.argv, started=time.time(), reason=None)
     start = time.perf_counter()
     with open(stdout_path, "w") as out, open(stderr_path, "w") as err:
@@ -162,6 +201,8 @@ def execute(run: RunDir, command: SolverCommand, timeout: float,
             hook()
         try:
             while not exited.wait(poll_seconds):
+                if _STOP.event.is_set():
+                    raise Stopped(_STOP.reason)
                 if on_poll:
                     on_poll()
                 if time.perf_counter() - start > timeout:
@@ -174,7 +215,7 @@ def execute(run: RunDir, command: SolverCommand, timeout: float,
         except KeyboardInterrupt as stop:
             proc.kill()
             proc.wait()
-            reason = "terminated (SIGTERM)" if isinstance(stop, Terminated) else "interrupted by the user"
+            reason = stop_reason(stop)
             run.write_status(state="failed", reason=reason, solver_seconds=time.perf_counter() - start)
             raise
     elapsed = time.perf_counter() - start

@@ -36,6 +36,7 @@ import pandas as pd
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from .errors import CttError, SpecError
+from .runner import clear_stop, request_stop, stop_reason
 from .spec import Spec
 from .specio import merge, parse_spec, read_yaml, spec_to_dict
 
@@ -184,10 +185,16 @@ def _execute(series: Series, runs_root: Path, workers: int, np: int, timeout: fl
     else:
         with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:
             futures = {pool.submit(run_member_task, *p): i for i, p in enumerate(payloads)}
-            for future in as_completed(futures):
-                results[futures[future]] = future.result()
-                if bar:
-                    bar.update()
+            try:
+                for future in as_completed(futures):
+                    results[futures[future]] = future.result()
+                    if bar:
+                        bar.update()
+            except KeyboardInterrupt as stop:  # SIGTERM or Ctrl-C reach this thread only: stop the workers' solvers
+                request_stop(stop_reason(stop))
+                pool.shutdown(wait=True, cancel_futures=True)
+                clear_stop()  # every worker has stopped; later runs in this process may start again
+                raise
     if bar:
         bar.close()
     return [r for r in results if r is not None]

@@ -47,3 +47,31 @@ def test_sigterm_stops_the_solver_and_records_why(tmp_path):
     assert final["state"] == "failed" and final["reason"] == "terminated (SIGTERM)"
     assert not _alive(final["solver_pid"])
     assert (run_dir / "log.liggghts").stat().st_size > 0  # what the solver wrote is kept
+
+
+def test_sigterm_stops_every_solver_of_a_parallel_series(tmp_path):
+    """A series runs its members in worker threads; the signal reaches only the main thread, which
+    must stop the workers' solvers too (before, it waited for them to finish: a killed matrix hung
+    with its solvers running)."""
+    ctt = subprocess.Popen([sys.executable, "-m", "orchestrator.cli", "series", str(SMOKE), "--sigma3", "6e4", "1.4e5",
+                            "--workers", "2", "--runs-dir", str(tmp_path), "--quiet"],
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    pids, deadline = {}, time.time() + 90
+    while time.time() < deadline and len(pids) < 2:
+        time.sleep(0.2)
+        for path in tmp_path.glob("*/status.json"):
+            try:
+                status = json.loads(path.read_text())
+            except json.JSONDecodeError:  # caught mid-write
+                continue
+            if "solver_pid" in status:
+                pids[path.parent] = status["solver_pid"]
+    assert len(pids) == 2, "the two solvers did not start"
+    time.sleep(1.0)
+    ctt.send_signal(signal.SIGTERM)
+    ctt.communicate(timeout=30)  # before the fix: hung until both solvers finished
+    assert ctt.returncode != 0
+    for run_dir, pid in pids.items():
+        final = json.loads((run_dir / "status.json").read_text())
+        assert final["state"] == "failed" and final["reason"] == "terminated (SIGTERM)", final
+        assert not _alive(pid)
