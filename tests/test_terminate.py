@@ -53,13 +53,17 @@ def test_sigterm_stops_every_solver_of_a_parallel_series(tmp_path):
     """A series runs its members in worker threads; the signal reaches only the main thread, which
     must stop the workers' solvers too (before, it waited for them to finish: a killed matrix hung
     with its solvers running)."""
-    ctt = subprocess.Popen([sys.executable, "-m", "orchestrator.cli", "series", str(SMOKE), "--sigma3", "6e4", "1.4e5",
-                            "--workers", "2", "--runs-dir", str(tmp_path), "--quiet"],
+    slow = tmp_path / "slow.yaml"  # a slower shear (I = 1e-4): no member may finish before the signal
+    slow.write_text(SMOKE.read_text().replace("inertia_number: 1.0e-3", "inertia_number: 1.0e-4"))
+    assert slow.read_text() != SMOKE.read_text()
+    runs = tmp_path / "runs"
+    ctt = subprocess.Popen([sys.executable, "-m", "orchestrator.cli", "series", str(slow), "--sigma3", "6e4", "1.4e5",
+                            "--workers", "2", "--runs-dir", str(runs), "--quiet"],
                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     pids, deadline = {}, time.time() + 90
     while time.time() < deadline and len(pids) < 2:
         time.sleep(0.2)
-        for path in tmp_path.glob("*/status.json"):
+        for path in runs.glob("*/status.json"):
             try:
                 status = json.loads(path.read_text())
             except json.JSONDecodeError:  # caught mid-write
