@@ -150,3 +150,23 @@ def test_pairs_try_the_two_best_effects_together_and_keep_the_single_true_one(tm
     assert result.verdict == "effect" and result.accepted == ["rolling_resistance"]
     record = write_report(result, tmp_path / "out")
     assert record["pair"]["effects"] == result.pair["effects"]
+
+
+def test_a_refit_on_the_bound_of_a_prior_is_noted():
+    """Measured: with five refit iterations, hidden rolling resistance was 'explained' by membrane
+    restraint with friction at its 2.0 bound and E_m t_m at 2000 N/m; such a fit must say so."""
+    from orchestrator.diagnose.effects import LIBRARY
+
+    base = load_spec(SMOKE)
+    params = {p.name: p for p, _ in workflow.base_parameters(base)}
+    effect = LIBRARY["membrane_restraint"].parameter
+    params[effect.name] = effect
+    names = ["friction", "stiffness", effect.name]
+    lo = np.array([params["friction"].to_x(0.05), params["stiffness"].to_x(2e4), 0.0])
+    hi = np.array([params["friction"].to_x(2.0), params["stiffness"].to_x(5e5), 1.0])
+    pinned = np.array([hi[0], 0.5 * (lo[1] + hi[1]), 1.0])
+    notes = workflow.bound_notes(names, pinned, lo, hi, params)
+    assert len(notes) == 2 and notes[0].startswith("friction ends on the upper bound of its prior (2)")
+    assert "membrane_em_tm ends on the upper bound" in notes[1]
+    inside = np.array([0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), 0.0])  # the effect at its null value: fine
+    assert workflow.bound_notes(names, inside, lo, hi, params) == []

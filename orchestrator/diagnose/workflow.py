@@ -569,9 +569,27 @@ def _decide_all(ctx: "_Context", by_name: dict[str, Candidate], refit_names: lis
         c.decision = decide(base_fit.chi2, k_base, res.chi2, len(p_names), noise.n_eff_total, loo_base,
                             loo_ext, at_null, options.bic_threshold, sd, c.noise_correlation)
         c.status = "accepted" if c.decision.accepted else "rejected"
+        for note in bound_notes(p_names, res.x, prob.lo, prob.hi, ctx.parameters):
+            if note not in c.reasons:  # a marginal decision is made twice
+                c.reasons.append(note)
         if c.decision.accepted:
             accepted.append(name)
     return accepted
+
+
+def bound_notes(names: Sequence[str], x: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+                parameters: dict[str, Parameter], tol: float = 1e-3) -> list[str]:
+    """Notes for a refit that ends on the bound of a prior: the data pull that parameter further
+    than the prior allows, so the fitted values (and a decision resting on them) are suspect. The
+    last name is the effect's, whose lower bound is its null value (no note there)."""
+    out = []
+    for i, (n, xi, a, b) in enumerate(zip(names, x, lo, hi)):
+        width = tol * (b - a)
+        edge = "upper" if xi >= b - width else "lower" if xi <= a + width and i < len(names) - 1 else None
+        if edge:
+            out.append(f"{n} ends on the {edge} bound of its prior ({parameters[n].from_x(float(xi)):.4g}): "
+                       "the data pull it further; the fitted values are suspect")
+    return out
 
 
 def _seeds_needed(decisions: Sequence[Optional[Decision]], k_model: int, threshold: float, max_seeds: int) -> int:
