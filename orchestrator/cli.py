@@ -222,8 +222,8 @@ def _add_diagnose_parsers(sub: argparse._SubParsersAction) -> None:
                         "its height; default: the spec's sample, no height stated")
     p.add_argument("--noise", default="q=1%,eps_v=1e-4,corr=0.01", help="q=<Pa|%%>,eps_v=<strain>,corr=<strain>")
     p.add_argument("--seed", type=int, default=None, help="packing seed of the truth (default: spec seed + 1000)")
-    p.add_argument("--scale", type=float, default=1.26,  # orchestrator.diagnose.synth.DEFAULT_SCALE
-                   help="sample size factor of the truth (other grain count)")
+    p.add_argument("--scale", type=float, default=None,
+                   help="sample size factor of the truth (other grain count; default: twice the grains)")
     p.add_argument("--every", type=int, default=2, help="keep every n-th output row")
     p.add_argument("--rng-seed", type=int, default=0, help="seed of the noise")
     p.add_argument("--truth", default=None, help="where to write the truth (default OUT/truth.json)")

@@ -147,6 +147,7 @@ def request_stop(reason: str) -> None:
 
 
 def clear_stop() -> None:
+    """Withdraw a stop request (once every solver it concerned has stopped)."""
     _STOP.event.clear()
 
 

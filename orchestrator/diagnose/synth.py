@@ -175,13 +175,14 @@ def write_measured(path: Path, curve: Curve, sigma3: float, q_err: float, v_err:
 
 
 def synth(base: Spec, effects: dict[str, float], sigma3: Sequence[float], out: Path, runs_root: Path,
-          noise: Noise = Noise(), seed: Optional[int] = None, scale: float = DEFAULT_SCALE, every: int = 2,
+          noise: Noise = Noise(), seed: Optional[int] = None, scale: Optional[float] = None, every: int = 2,
           rng_seed: int = 0, workers: Optional[int] = None, truth_path: Optional[Path] = None,
           heights: Optional[Sequence[float]] = None) -> dict:
     """Run the truth, write one measured file per test (σ3, or σ3 × heights) and the separate
     truth file; returns the truth."""
     if not sigma3:
         raise SpecError(["ctt synth: --sigma3: no value; allowed: one or more confining pressures in Pa"])
+    scale = DEFAULT_SCALE if scale is None else scale
     if not 0.5 <= scale <= 2.0:
         raise SpecError([f"ctt synth: --scale = {scale:g}: allowed: 0.5 to 2"])
     seed = base.seed + 1000 if seed is None else seed

@@ -40,12 +40,6 @@ STRENGTHS = {
 }
 
 
-#: the truth's sample: 1.26 x the model's in diameter and height, twice the grains. A larger truth
-#: (1.59, 4 x the grains) was measured not to lower the null cases' q gap (9.9 / 11.3 kPa against
-#: 11.8 / 9.1) and made rolling resistance harder to fit (the larger sample is stronger than the
-#: model's small one can be made: q gap 57 -> 25 kPa against 54 -> 17): the size effect outweighs
-#: the lower packing scatter
-TRUTH_SCALE = DEFAULT_SCALE
 
 
 @dataclass
@@ -130,7 +124,7 @@ def outcome(case: Case, record: dict) -> str:
 
 def run_matrix(spec_path: Path, out: Path, sigma3: list[float], quick: bool = False,
                only: Optional[list[str]] = None, workers: Optional[int] = None,
-               truth_scale: float = TRUTH_SCALE, options: Optional[Options] = None) -> pd.DataFrame:
+               truth_scale: float = DEFAULT_SCALE, options: Optional[Options] = None) -> pd.DataFrame:
     options = options or Options()
     base = load_spec(spec_path)
     runs = out / "runs"
@@ -192,8 +186,13 @@ def main(argv: Optional[list[str]] = None) -> int:
     parser.add_argument("--workers", type=int, default=None)
     parser.add_argument("--refit-iterations", type=int, default=Options.refit_iterations)
     parser.add_argument("--gap-seeds", type=int, default=Options.gap_seeds)
-    parser.add_argument("--truth-scale", type=float, default=TRUTH_SCALE,
-                        help=f"size factor of the truth's sample (default {TRUTH_SCALE}: twice the grains)")
+    # the truth's sample: 1.26 x the model's (twice the grains) by default. A larger truth (1.59, 4 x
+    # the grains) was measured not to lower the null cases' q gap (9.9 / 11.3 kPa against 11.8 / 9.1)
+    # and made rolling resistance harder to fit (q gap 57 -> 25 kPa against 54 -> 17): the larger
+    # sample is stronger than the model's small one can be made, and that size effect outweighs the
+    # lower packing scatter
+    parser.add_argument("--truth-scale", type=float, default=DEFAULT_SCALE,
+                        help=f"size factor of the truth's sample (default {DEFAULT_SCALE}: twice the grains)")
     args = parser.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

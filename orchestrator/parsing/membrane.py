@@ -88,28 +88,29 @@ def equal_volume_radii(run_dir: Path, raw: pd.DataFrame) -> np.ndarray:
 def membrane_table(run_dir: Path, table: pd.DataFrame) -> pd.DataFrame:
     """Per shear row: the membrane's axial force and its share of the deviator force, the radial
     force of the grains on it, intact and broken bonds."""
-    n_bonds = len(membrane_record(run_dir)["bonds"])
+    record = membrane_record(run_dir)
+    n_bonds = len(record["bonds"])
     own = membrane_forces(run_dir)
     shear = table[table["stage"] == "shear"][["step", "eps_a", "q", "wall_radius"]]
     merged = shear.merge(own, on="step", how="inner")
     deviator_force = merged["q"] * math.pi * merged["wall_radius"] ** 2
     merged["axial_share"] = merged["axial_force"] / deviator_force.where(deviator_force.abs() > 0)
     merged["broken_bonds"] = n_bonds - merged["intact_bonds"]
-    merged["invaded_spheres"] = invaded_spheres(run_dir, merged)
+    merged["invaded_spheres"] = invaded_spheres(run_dir, merged, np.asarray(record["end"]) == 0)
     columns = ["step", "eps_a", "axial_force", "axial_share", "grain_force_top_row", "grain_force_bottom_row",
                "radial_force", "transmitted_pressure", "intact_bonds", "broken_bonds", "invaded_spheres"]
     extra = [c for c in ("pressure_error", "pressure_error_rms") if c in merged.columns]
     return merged[columns + extra]
 
 
-def invaded_spheres(run_dir: Path, rows: pd.DataFrame) -> np.ndarray:
+def invaded_spheres(run_dir: Path, rows: pd.DataFrame, free: np.ndarray) -> np.ndarray:
     """Per row (``step``, ``wall_radius``): the free membrane spheres whose centres lie more than one
     mean grain diameter inside the sample's equal-volume radius. Pressed into the boundary grains, a
     membrane dimples by up to about half a grain; deeper, the lattice has opened and spheres are
     sinking into the sample's pores (the bonds are too soft for the cell pressure; the membrane no
-    longer confines). NaN where the membrane was not dumped."""
+    longer confines). ``free``: the mask of the spheres not in the end rows. NaN where the
+    membrane was not dumped."""
     d_grain = float(json.loads((Path(run_dir) / "plan.json").read_text())["d_mean"])
-    free = np.asarray(membrane_record(run_dir)["end"]) == 0
     positions = membrane_positions(run_dir)
     out = np.full(len(rows), np.nan)
     for k, (step, radius) in enumerate(zip(rows["step"].to_numpy(), rows["wall_radius"].to_numpy())):
@@ -264,7 +265,7 @@ def membrane_summary(own: pd.DataFrame, summary: dict) -> dict:
         "membrane_broken_bonds": int(own["broken_bonds"].iloc[-1]),
         "membrane_axial_share_at_peak": float(at_peak["axial_share"]),
         "membrane_transmitted_pressure_mean": float(own["transmitted_pressure"].mean()),
-        "membrane_invaded_spheres_max": int(np.nan_to_num(own["invaded_spheres"].max())) if "invaded_spheres" in own else 0,
+        "membrane_invaded_spheres_max": int(np.nan_to_num(own["invaded_spheres"].max())),
     }
     if "pressure_error" in own.columns:
         out["membrane_pressure_error_max"] = float(own["pressure_error"].abs().max())
