@@ -133,7 +133,8 @@ def _cmd_synth(args: argparse.Namespace) -> int:
     base = load_spec(args.spec)
     truth = synth(base, parse_effects(args.effect or [], base), args.sigma3, Path(args.out), Path(args.runs_dir),
                   parse_noise(args.noise), seed=args.seed, scale=args.scale, every=args.every, rng_seed=args.rng_seed,
-                  workers=args.workers, truth_path=Path(args.truth) if args.truth else None, heights=args.height)
+                  workers=args.workers, truth_path=Path(args.truth) if args.truth else None, heights=args.height,
+                  specimens=args.specimens)
     for path in truth["files"]:
         print(f"measured: {path}")
     print(f"truth (not for diagnose): {args.truth or Path(args.out) / 'truth.json'} "
@@ -224,6 +225,9 @@ def _add_diagnose_parsers(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, default=None, help="packing seed of the truth (default: spec seed + 1000)")
     p.add_argument("--scale", type=float, default=None,
                    help="sample size factor of the truth (other grain count; default: twice the grains)")
+    p.add_argument("--specimens", type=int, default=1, metavar="R",
+                   help="replicate specimens per test (truth packings seed .. seed+R-1); each file holds "
+                        "their mean curve and states '# specimens = R' (default 1)")
     p.add_argument("--every", type=int, default=2, help="keep every n-th output row")
     p.add_argument("--rng-seed", type=int, default=0, help="seed of the noise")
     p.add_argument("--truth", default=None, help="where to write the truth (default OUT/truth.json)")

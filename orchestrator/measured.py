@@ -32,6 +32,12 @@ semicolon, or after ``sample`` count. :attr:`MeasuredData.height` and
 :attr:`MeasuredData.diameter` give the values in m, None when the file states none (then
 ``ctt diagnose`` simulates the base spec's geometry).
 
+A curve that is the mean of several specimens' tests (replicates: the same material, σ3 and
+geometry, prepared anew) states how many in a comment line: ``# specimens = 4`` (a whole number
+≥ 1; default 1). ``ctt diagnose`` then expects the measured curve to scatter by packing as a
+mean of that many specimens (its variance divided by the count), and the stated ``q_err`` /
+``eps_v_err`` should hold only the measurement's own uncertainty.
+
 Names are case-insensitive; each column may appear once; any other column is an error (so a
 misspelt ``eps_v`` is not silently dropped). Example::
 
@@ -83,6 +89,9 @@ _LENGTH_COMMENT = {
                      + r"\s*(\[?\s*([A-Za-z]+)\s*\]?)?", re.IGNORECASE)
     for name in ("height", "diameter")}
 
+_SPECIMENS_COMMENT = re.compile(r"(?:^|[,;(])\s*(?:specimens|replicates)\s*[=:]\s*([^\s,;)]+)", re.IGNORECASE)
+MAX_SPECIMENS = 1000
+
 _HEADER = re.compile(r"^\s*([^\[\]]*?)\s*\[\s*([^\[\]]*?)\s*\]\s*$")
 
 
@@ -108,6 +117,7 @@ class MeasuredData:
     sigma3_comment: Optional[float] = None  # σ3 (Pa) stated in a '# sigma3 = 100 kPa' comment
     height: Optional[float] = None  # sample height (m) stated in a '# height = 12 mm' comment
     diameter: Optional[float] = None  # sample diameter (m) stated in a '# diameter = 12 mm' comment
+    specimens: int = 1  # how many specimens' tests the curve is the mean of ('# specimens = 4')
 
     @property
     def confining_pressure(self) -> Optional[float]:
@@ -200,6 +210,22 @@ def _comment_length(path: Path, text: str, name: str) -> Optional[float]:
                           f"a positive sample {name}")
 
 
+def _comment_specimens(path: Path, text: str) -> int:
+    """The number of specimens the curve is the mean of, from a '# specimens = 4' comment (1 without)."""
+    for lineno, line in enumerate(text.splitlines(), start=1):
+        if not line.lstrip().startswith("#"):
+            continue
+        match = _SPECIMENS_COMMENT.search(line.lstrip()[1:])
+        if match is None:
+            continue
+        raw = match.group(1)
+        if not raw.isdigit() or not 1 <= int(raw) <= MAX_SPECIMENS:
+            raise MeasuredDataError(f"{path}: line {lineno}: specimens = {raw!r}; allowed: a whole number of "
+                                    f"specimens from 1 to {MAX_SPECIMENS}, e.g. '# specimens = 4'")
+        return int(raw)
+    return 1
+
+
 def require_sigma3(data: MeasuredData) -> float:
     """The confining pressure of a measured test (Pa); a one-line error when the file has none."""
     value = data.confining_pressure
@@ -270,4 +296,5 @@ def read_measured(path: str | Path) -> MeasuredData:
                                     f"{100 * SIGMA3_AGREEMENT:g} % of each other")
     return MeasuredData(path=path, eps_a=eps_a, q=np.asarray(data["q"]), units=units, sigma3_comment=comment,
                         height=_comment_length(path, text, "height"),
-                        diameter=_comment_length(path, text, "diameter"), **optional)
+                        diameter=_comment_length(path, text, "diameter"),
+                        specimens=_comment_specimens(path, text), **optional)

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from orchestrator.diagnose.effects import LIBRARY, PLATEN_KEY, default_candidates, dispersed_psd
-from orchestrator.diagnose.observation import Curve
+from orchestrator.diagnose.observation import Curve, mean_curve
 from orchestrator.diagnose.parameters import base_parameters, get_path
 from orchestrator.diagnose.runs import Condition, Evaluator
-from orchestrator.diagnose.synth import (Noise, apparatus_effects, parse_effects, parse_noise, synth_conditions,
+from orchestrator.diagnose.synth import (Noise, apparatus_effects, parse_effects, parse_noise, synth, synth_conditions,
                                          truth_specs, write_measured)
 from orchestrator.diagnose.transforms import apparatus_compliance, membrane_restraint
 from orchestrator.errors import SpecError
@@ -142,6 +142,24 @@ def test_synth_truth_specs_differ_in_seed_and_count():
     assert [s.stages.isotropic.sigma3 for s in specs] == [60e3, 100e3]
     assert all(s.seed != base.seed and s.contact.rolling_friction == 0.04 for s in specs)
     assert particle_count(specs[0]) > 1.2 * particle_count(base)
+
+
+def test_synth_replicate_specimens_differ_only_in_seed_and_their_mean_is_written(tmp_path):
+    base = load_spec(SMOKE)
+    first, second = (truth_specs(base, {}, [60e3], base.seed + 1000, 1.26, [0.012], r)[0] for r in (0, 1))
+    assert (first.seed, second.seed) == (base.seed + 1000, base.seed + 1001) and first.name != second.name
+    assert first.sample == second.sample and first.stages == second.stages
+    a = Curve(np.array([0.0, 0.01, 0.02, 0.03]), np.array([0.0, 10e3, 20e3, 30e3]), np.zeros(4))
+    b = Curve(np.array([0.0, 0.02, 0.025]), np.array([0.0, 30e3, 35e3]), np.full(3, 1e-3))
+    mean = mean_curve([a, b])  # on the first's strains, up to the shorter curve's end (no extrapolation)
+    np.testing.assert_allclose(mean.eps_a, [0.0, 0.01, 0.02])
+    np.testing.assert_allclose(mean.q, [0.0, 12.5e3, 25e3])
+    np.testing.assert_allclose(mean.eps_v, 5e-4)
+    write_measured(tmp_path / "r.csv", mean, 60e3, 1e3, 1e-4, "test", specimens=4)
+    assert read_measured(tmp_path / "r.csv").specimens == 4
+    with pytest.raises(SpecError, match="--specimens"):
+        synth(base, {}, [60e3], tmp_path / "o", tmp_path / "runs", specimens=0)
+    assert not (tmp_path / "runs").exists()
 
 
 def test_synth_applies_apparatus_effects_on_the_nominal_sample():

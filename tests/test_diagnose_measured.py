@@ -43,6 +43,9 @@ def test_sigma3_from_a_comment_and_uncertainty_columns(tmp_path):
     ("# height = 12 in\neps_a [%], q [kPa]\n0, 0\n1, 5\n", ["[in]", "allowed", "m, cm, mm"]),
     ("# x\n# diameter = -5 mm\neps_a [%], q [kPa]\n0, 0\n1, 5\n", ["line 2", "positive sample diameter"]),
     ("# height = 0 m\neps_a [%], q [kPa]\n0, 0\n1, 5\n", ["positive sample height"]),
+    # the number of replicate specimens averaged
+    ("# specimens = 2.5\neps_a [%], q [kPa]\n0, 0\n1, 5\n", ["line 1", "specimens = '2.5'", "whole number"]),
+    ("# x\n# replicates: 0\neps_a [%], q [kPa]\n0, 0\n1, 5\n", ["line 2", "from 1 to"]),
 ])
 def test_bad_files_give_one_clear_line(tmp_path, text, expected):
     path = _write(tmp_path, text)
@@ -52,6 +55,16 @@ def test_bad_files_give_one_clear_line(tmp_path, text, expected):
     assert len(info.value.lines) == 1 and line.startswith(f"{path}: ")
     for part in expected:
         assert part in line, (part, line)
+
+
+def test_the_number_of_specimens_averaged_from_a_comment(tmp_path):
+    plain = read_measured(_write(tmp_path, "# sigma3 = 100 kPa\neps_a [%], q [kPa]\n0, 0\n1, 5\n", "a.csv"))
+    assert plain.specimens == 1
+    text = "# dense sand; specimens = 4 (mean curve)\n# sigma3 = 100 kPa\neps_a [%], q [kPa]\n0, 0\n1, 5\n"
+    assert read_measured(_write(tmp_path, text, "b.csv")).specimens == 4
+    # only a comment that starts with the key (or has it after a comma, semicolon or parenthesis) states it
+    text = "# two broken test specimens = 2 were discarded\n"
+    assert read_measured(_write(tmp_path, text + "eps_a [%], q [kPa]\n0, 0\n1, 5\n", "c.csv")).specimens == 1
 
 
 def test_diagnose_stops_before_any_solver_on_bad_input(tmp_path, capsys):

@@ -88,6 +88,24 @@ def test_noise_model_combines_stated_and_seed_noise_and_downweights_correlated_p
     assert chi2(noise.whiten(y_meas, y_meas)) == 0.0
 
 
+def test_a_mean_of_specimens_scatters_less():
+    """A measured curve that is the mean of R specimens carries σ_seed²/R of packing scatter, not σ_seed²."""
+    from dataclasses import replace
+
+    rng = np.random.default_rng(4)
+    data, layout, y_meas, groups = _layout_and_groups(rng)
+    sm = measurement_sigma(layout, data)
+    four = build_layout([replace(data[0], specimens=4)])
+    assert four.blocks[0].specimens == 4 and "mean of 4 specimens" in four.blocks[0].title
+    one, mean = build_noise(layout, y_meas, sm, groups, 3), build_noise(four, y_meas, sm, groups, 3)
+    np.testing.assert_allclose(mean.sigma_seed, one.sigma_seed)
+    q_rows = layout.mask(kind="q")
+    floor = FLOOR_FRACTION * float(np.max(y_meas[q_rows]))
+    expected = np.sqrt(1e3**2 + one.sigma_seed[q_rows] ** 2 * (1 / 4 + 1 / 3) + floor**2)
+    np.testing.assert_allclose(mean.sigma[q_rows], expected, rtol=1e-9)
+    assert np.all(mean.sigma < one.sigma + 1e-12) and np.median(mean.sigma[q_rows] / one.sigma[q_rows]) < 0.8
+
+
 def test_rms_gap_of_a_known_offset():
     data, layout, y_meas, _ = _layout_and_groups(np.random.default_rng(5))
     y = y_meas + np.where(layout.mask(kind="q"), 4e3, 0.0)

@@ -170,3 +170,25 @@ def test_a_refit_on_the_bound_of_a_prior_is_noted():
     assert "membrane_em_tm ends on the upper bound" in notes[1]
     inside = np.array([0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), 0.0])  # the effect at its null value: fine
     assert workflow.bound_notes(names, inside, lo, hi, params) == []
+
+
+def test_an_effect_whose_fit_ends_on_its_prior_bound_is_named_with_low_confidence(tmp_path, analytic, monkeypatch):
+    """Hidden rolling resistance μr 0.08 with the prior cut to 0–0.03: the refit pins μr at 0.03 (it fits 0.045 without the cut).
+    The effect still helps, but a value that the data pull past the prior is no confident claim,
+    even when χ² would pass (the fit limit is lifted here to isolate the rule)."""
+    from dataclasses import replace
+
+    from orchestrator.diagnose.effects import LIBRARY
+
+    base = load_spec(SMOKE)
+    files = _measured(tmp_path, base, 0.08)
+    rolling = LIBRARY["rolling_resistance"]
+    monkeypatch.setitem(LIBRARY, "rolling_resistance", replace(rolling, parameter=replace(rolling.parameter, hi=0.03)))
+    others = [name for name in LIBRARY if name != "rolling_resistance"]
+    result = workflow.diagnose(base, files, tmp_path / "runs", workflow.Options(gap_seeds=0, exclude=others,
+                                                                                    fit_limit=100.0))
+    by_name = {c.effect.name: c for c in result.candidates}
+    assert by_name["rolling_resistance"].bound_notes, by_name["rolling_resistance"].reasons
+    assert result.verdict == "effect" and result.accepted[0] == "rolling_resistance", result.message
+    assert result.confidence == "low" and "prior bound of rolling_friction" in result.message
+    assert "above" not in result.message  # low for the bound alone

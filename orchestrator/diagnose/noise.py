@@ -2,13 +2,14 @@
 
 The residual model − measured of one row has the variance
 
-    σ² = σ_meas² + σ_seed² (1 + 1/K) + σ_floor²
+    σ² = σ_meas² + σ_seed² (1/R + 1/K) + σ_floor²
 
 - σ_meas: the file's stated one-sigma uncertainty (``q_err``, ``eps_v_err`` columns) at the
   curve points, propagated to the features by Monte Carlo (independent points);
 - σ_seed: the scatter of one realisation, pooled over all groups of runs that differ only in
   their packing ``seed`` (the model's prediction is the mean of K seeds; the measured sample
-  is one realisation of its own, hence 1 + 1/K). Stress-like features are pooled across the
+  is one realisation of its own, or the mean of R specimens when its file says so
+  (``# specimens = R``), hence 1/R + 1/K). Stress-like features are pooled across the
   confining pressures relative to σ3, among the tests of one sample geometry (height and
   diameter); curve variances are smoothed along the strain, per test;
 - σ_floor: a small floor (0.5 % of the scale of the row) so that no row has zero noise.
@@ -223,12 +224,18 @@ def floors(layout: Layout, y_meas: np.ndarray) -> np.ndarray:
     return out
 
 
+def specimens_per_row(layout: Layout) -> np.ndarray:
+    """R of each row: how many specimens the measured curve of its block is the mean of."""
+    return np.array([layout.blocks[r.block].specimens for r in layout.rows], dtype=float)
+
+
 def build_noise(layout: Layout, y_meas: np.ndarray, sigma_meas: np.ndarray, groups: Sequence[np.ndarray],
                 n_seeds: int, rho_override: Optional[float] = None) -> NoiseModel:
     """The noise model from the stated uncertainty and the seed groups (K × n per θ)."""
     var_seed, dof = pooled_variance(groups)
     var_seed = regularize(layout, var_seed) if dof else np.zeros(layout.n)
-    sigma = np.sqrt(sigma_meas**2 + var_seed * (1 + 1 / max(1, n_seeds)) + floors(layout, y_meas) ** 2)
+    sigma = np.sqrt(sigma_meas**2 + var_seed * (1 / specimens_per_row(layout) + 1 / max(1, n_seeds))
+                    + floors(layout, y_meas) ** 2)
     weight = 1.0 / sigma
     rho: dict[tuple[int, str], float] = {}
     n_eff: dict[tuple[int, str], float] = {}

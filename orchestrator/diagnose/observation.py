@@ -34,6 +34,18 @@ class Curve:
         return Curve(np.asarray(grid, dtype=float), q, eps_v)
 
 
+def mean_curve(curves: Sequence[Curve], grid: Optional[np.ndarray] = None) -> Curve:
+    """The point-wise mean of several curves at ``grid`` (default: the first curve's strains up to
+    the shortest curve's end, so no curve is extrapolated)."""
+    if grid is None:
+        end = min(float(c.eps_a[-1]) for c in curves)
+        grid = curves[0].eps_a[curves[0].eps_a <= end * (1 + 1e-9)]
+    q = np.mean([np.interp(grid, c.eps_a, c.q) for c in curves], axis=0)
+    has_v = all(c.eps_v is not None for c in curves)
+    v = np.mean([np.interp(grid, c.eps_a, c.eps_v) for c in curves], axis=0) if has_v else None  # type: ignore[arg-type]
+    return Curve(np.asarray(grid, dtype=float), q, v)
+
+
 @dataclass(frozen=True)
 class Block:
     """One measured test: its label, σ3, comparison strains, feature names and the sample height
@@ -46,6 +58,7 @@ class Block:
     has_eps_v: bool
     height: Optional[float] = None
     diameter: Optional[float] = None
+    specimens: int = 1  # the measured curve is the mean of this many specimens' tests
 
     @property
     def title(self) -> str:
@@ -55,6 +68,8 @@ class Block:
             out += f", H = {self.height * 1e3:.4g} mm"
         if self.diameter is not None:
             out += f", D = {self.diameter * 1e3:.4g} mm"
+        if self.specimens > 1:
+            out += f", mean of {self.specimens} specimens"
         return out
 
     @property
@@ -124,7 +139,7 @@ def build_layout(measured: Sequence[MeasuredData], model_end: Optional[float] = 
         has_v = data.eps_v is not None
         feats = curve_features(grid, data.q[: len(grid)], data.eps_v[: len(grid)] if has_v else None)  # type: ignore[index]
         names = tuple(n for n in FEATURES if np.isfinite(feats[n]) and (has_v or not FEATURES[n].needs_eps_v))
-        block = Block(data.label, require_sigma3(data), grid, names, has_v, data.height, data.diameter)
+        block = Block(data.label, require_sigma3(data), grid, names, has_v, data.height, data.diameter, data.specimens)
         blocks.append(block)
         rows += [Row(b, "feature", n) for n in names]
         points = grid[block.curve_mask]

@@ -29,18 +29,12 @@ from ..jsondata import json_safe
 from ..specio import parse_spec
 from .effects import LIBRARY, effect_dict
 from .features import FEATURES
-from .observation import Curve
+from .observation import Curve, mean_curve
 from .runs import apply_theta
 from .workflow import Diagnosis, rms_gap
 
 TEMPLATE = "report/diagnose.html.j2"
 STAGES = {"start": "base as given", "base": "calibrated base", "final": "extended"}
-
-
-def _mean_curve(curves: list[Curve], grid: np.ndarray) -> Curve:
-    q = np.mean([np.interp(grid, c.eps_a, c.q) for c in curves], axis=0)
-    v = np.mean([np.interp(grid, c.eps_a, c.eps_v) for c in curves], axis=0)
-    return Curve(grid, q, v)
 
 
 def _fmt(value: Any, scale: float = 1.0, digits: int = 4) -> str:
@@ -96,7 +90,7 @@ def gap_numbers(d: Diagnosis) -> dict[str, Any]:
     out["q_gap_shrink_vs_calibrated"] = 1 - q["final"]["all"] / q["base"]["all"] if q["base"]["all"] > 0 else 0.0
     out["q_gap_shrink_vs_given"] = 1 - q["final"]["all"] / q["start"]["all"] if q["start"]["all"] > 0 else 0.0
     # the part of the q gap that noise alone leaves: a model without bias still misses the measured
-    # curve by the RMS of σ (the measured sample's own packing, the model's K-seed mean, the stated
+    # curve by the RMS of σ (the measured sample's own packing, over its specimens, the model's K-seed mean, the stated
     # uncertainty); the excess over it is what a missing effect can explain
     rows = d.layout.mask(kind="q")
     noise_rms = float(np.sqrt(np.mean(d.noise_of_gaps.sigma[rows] ** 2))) if rows.any() else float("nan")
@@ -154,7 +148,7 @@ def _figures(d: Diagnosis, out: Path) -> list[dict[str, str]]:
             curves = d.predictions[key].curves[b]
             if not curves:
                 continue
-            mean = _mean_curve(curves, grid)
+            mean = mean_curve(curves, grid)
             if key == "final":  # transform effects are part of the extended model
                 mean = _final_transform(d, curves, grid)
             top.plot(100 * grid, mean.q / 1e3, color=colors[key], label=label)
@@ -194,7 +188,7 @@ def _figures(d: Diagnosis, out: Path) -> list[dict[str, str]]:
 
 def _final_transform(d: Diagnosis, curves: list[Curve], grid: np.ndarray) -> Curve:
     """The extended model's mean curve (the stored curves already carry any transform)."""
-    return _mean_curve(curves, grid)
+    return mean_curve(curves, grid)
 
 
 def write_report(d: Diagnosis, out: Path) -> dict[str, Any]:

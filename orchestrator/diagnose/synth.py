@@ -17,6 +17,12 @@ the grain size, the diameter and everything else stay the spec's; the truth's sa
 scaled by ``--scale`` as always (height × scale, diameter × scale: the same slenderness H/D as
 the nominal test, twice the grains). Files are ``synth_060kPa_h12mm.csv``.
 
+Specimens (``--specimens R``, default 1): each test is run on R truth packings (seeds seed, seed + 1,
+…, seed + R − 1: replicate specimens) and its file holds their mean curve and says so
+(``# specimens = R``), as a laboratory's mean of replicate tests would; the noise is added
+once, to the mean. A mean of R specimens scatters by packing √R times less than one, which
+``ctt diagnose`` takes into account (:mod:`.noise`).
+
 Noise: ``q=1%`` (of each curve's peak q) or ``q=2000`` (Pa), ``eps_v=1e-4`` (strain),
 ``corr=0.01`` (correlation length in strain), comma-separated.
 """
@@ -36,12 +42,13 @@ from ..spec import Spec
 from ..specio import parse_spec, spec_to_dict
 from .effects import LIBRARY
 from .noise import correlated_noise
-from .observation import Curve
+from .observation import Curve, mean_curve
 from .parameters import set_path
 from .runs import read_curve
 
 DEFAULT_NOISE = "q=1%,eps_v=1e-4,corr=0.01"
 DEFAULT_SCALE = 1.26  # the truth's sample size factor: twice the grains at the same porosity
+MAX_SPECIMENS = 16
 
 
 @dataclass(frozen=True)
@@ -119,10 +126,11 @@ def synth_conditions(sigma3: Sequence[float], heights: Optional[Sequence[float]]
 
 
 def truth_specs(base: Spec, effects: dict[str, float], sigma3: Sequence[float], seed: int,
-                scale: float, heights: Optional[Sequence[float]] = None) -> list[Spec]:
-    """The truth spec of each test, σ3 × heights (validated; effects, seed, height and scale applied)."""
+                scale: float, heights: Optional[Sequence[float]] = None, specimen: int = 0) -> list[Spec]:
+    """The truth spec of each test, σ3 × heights (validated; effects, seed, height and scale
+    applied), for replicate specimen number ``specimen`` (packing seed ``seed + specimen``)."""
     data = spec_to_dict(base)
-    data["seed"] = int(seed)
+    data["seed"] = int(seed) + int(specimen)
     data = set_path(data, "sample.diameter", base.sample.diameter * scale)
     data = set_path(data, "sample.height", base.sample.height * scale)
     for name, value in effects.items():
@@ -138,6 +146,9 @@ def truth_specs(base: Spec, effects: dict[str, float], sigma3: Sequence[float], 
             member = set_path(member, "sample.height", float(f"{h * scale:.9g}"))
             member["name"] += f"-h{_mm(h)}mm"
             where += f", height = {h:g} m"
+        if specimen:
+            member["name"] += f"-s{specimen}"
+            where += f", specimen {specimen + 1}"
         specs.append(parse_spec(member, f"ctt synth truth ({where})"))
     return specs
 
@@ -162,12 +173,14 @@ def sample_curve(curve: Curve, every: int) -> Curve:
 
 
 def write_measured(path: Path, curve: Curve, sigma3: float, q_err: float, v_err: float, note: str,
-                   height: Optional[float] = None) -> None:
+                   height: Optional[float] = None, specimens: int = 1) -> None:
     """One file in the measured-data format (%, kPa), uncertainty columns included (and the
-    sample height in mm when given)."""
+    sample height in mm when given, and the number of specimens averaged when more than one)."""
     lines = [f"# {note}", f"# sigma3 = {sigma3 / 1e3:.6g} kPa"]
     if height is not None:
         lines.append(f"# height = {height * 1e3:.6g} mm")
+    if specimens > 1:
+        lines.append(f"# specimens = {specimens} (the curve is their mean)")
     lines.append("eps_a [%], q [kPa], eps_v [%], q_err [kPa], eps_v_err [%]")
     for e, q, v in zip(curve.eps_a, curve.q, curve.eps_v):  # type: ignore[arg-type]
         lines.append(f"{100 * e:.6f}, {q / 1e3:.6f}, {100 * v:.6f}, {q_err / 1e3:.6f}, {100 * v_err:.6f}")
@@ -177,44 +190,55 @@ def write_measured(path: Path, curve: Curve, sigma3: float, q_err: float, v_err:
 def synth(base: Spec, effects: dict[str, float], sigma3: Sequence[float], out: Path, runs_root: Path,
           noise: Noise = Noise(), seed: Optional[int] = None, scale: Optional[float] = None, every: int = 2,
           rng_seed: int = 0, workers: Optional[int] = None, truth_path: Optional[Path] = None,
-          heights: Optional[Sequence[float]] = None) -> dict:
-    """Run the truth, write one measured file per test (σ3, or σ3 × heights) and the separate
-    truth file; returns the truth."""
+          heights: Optional[Sequence[float]] = None, specimens: int = 1) -> dict:
+    """Run the truth (``specimens`` packings per test), write one measured file per test (σ3, or
+    σ3 × heights: the specimens' mean curve) and the separate truth file; returns the truth."""
     if not sigma3:
         raise SpecError(["ctt synth: --sigma3: no value; allowed: one or more confining pressures in Pa"])
     scale = DEFAULT_SCALE if scale is None else scale
     if not 0.5 <= scale <= 2.0:
         raise SpecError([f"ctt synth: --scale = {scale:g}: allowed: 0.5 to 2"])
+    if not (isinstance(specimens, int) and 1 <= specimens <= MAX_SPECIMENS):
+        raise SpecError([f"ctt synth: --specimens = {specimens!r}: allowed: a whole number from 1 to {MAX_SPECIMENS}"])
     seed = base.seed + 1000 if seed is None else seed
     conditions = synth_conditions(sigma3, heights)
-    specs = truth_specs(base, effects, sigma3, seed, scale, heights)
-    series = Series(f"synth-{base.name[:40]}", "ctt synth", {}, "product",
-                    [Member(i + 1, {"sigma3": s} | ({} if h is None else {"height": h}), spec)
-                     for i, ((s, h), spec) in enumerate(zip(conditions, specs))])
+    by_specimen = [truth_specs(base, effects, sigma3, seed, scale, heights, r) for r in range(specimens)]
+    specs = by_specimen[0]
+    members = [Member(len(conditions) * r + i + 1,
+                      {"sigma3": s} | ({} if h is None else {"height": h}) | ({"specimen": r + 1} if specimens > 1 else {}),
+                      spec)
+               for r, row in enumerate(by_specimen) for i, ((s, h), spec) in enumerate(zip(conditions, row))]
+    series = Series(f"synth-{base.name[:40]}", "ctt synth", {}, "product", members)
     record_dir = run_series(series, Path(runs_root), workers=workers, quiet=True)
     record = json.loads((record_dir / "series.json").read_text())
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     rng = np.random.default_rng(rng_seed)
     files, counts = [], []
-    for (s, h), spec, member in zip(conditions, specs, record["members"]):
-        if member["state"] != "finished":
-            raise CttError(f"ctt synth: the truth run at sigma3 = {s:g} Pa"
-                           + ("" if h is None else f", height = {h:g} m") + f" failed: {member.get('reason')}")
-        run_dir = Path(member["run_dir"])
-        curve = sample_curve(apparatus_effects(read_curve(run_dir), effects, base), every)
+    for i, (s, h) in enumerate(conditions):
+        runs = [record["members"][len(conditions) * r + i] for r in range(specimens)]
+        for member in runs:
+            if member["state"] != "finished":
+                raise CttError(f"ctt synth: the truth run at sigma3 = {s:g} Pa"
+                               + ("" if h is None else f", height = {h:g} m")
+                               + (f", specimen {member['values']['specimen']}" if specimens > 1 else "")
+                               + f" failed: {member.get('reason')}")
+        run_dir = Path(runs[0]["run_dir"])
+        truth_curve = mean_curve([read_curve(Path(m["run_dir"])) for m in runs])
+        curve = sample_curve(apparatus_effects(truth_curve, effects, base), every)
         q_sigma = noise.q_sigma(float(np.max(curve.q)))
         q = curve.q + correlated_noise(curve.eps_a, q_sigma, noise.corr, rng)
         v = curve.eps_v + correlated_noise(curve.eps_a, noise.eps_v, noise.corr, rng)  # type: ignore[operator]
         path = out / (f"synth_{int(round(s / 1e3)):03d}kPa" + ("" if h is None else f"_h{_mm(h)}mm") + ".csv")
         write_measured(path, Curve(curve.eps_a, q, v), s, q_sigma, noise.eps_v,
                        "ctt synth: hidden-effect test data (the truth is stored apart; ctt diagnose never reads it)",
-                       height=h)
+                       height=h, specimens=specimens)
         files.append(str(path))
         plan = json.loads((run_dir / "plan.json").read_text())
         counts.append(plan.get("n_particles"))
     truth = {"note": "the truth behind the synthetic measured files; ctt diagnose never reads this file",
              "effects": effects, "seed": seed, "scale": scale, "particle_counts": counts, "sigma3": list(sigma3),
+             "specimens": specimens, "seeds": [seed + r for r in range(specimens)],
              **({"heights": list(heights), "tests": [{"sigma3": s, "height": h} for s, h in conditions]}
                 if heights else {}),
              "noise": asdict(noise), "rng_seed": rng_seed, "files": files, "base_name": base.name,

@@ -53,6 +53,7 @@ class Case:
     heights: Optional[list[float]] = None  # sample heights (m) of the tests, σ3 × heights; None: the spec's
     base_update: dict[str, Any] = field(default_factory=dict)  # merged into the base spec for this case
     sigma3: Optional[list[float]] = None  # this case's confining pressures (Pa); None: the matrix's
+    specimens: Optional[int] = None  # replicate truth specimens per test; None: the matrix's
 
     @property
     def kind(self) -> str:
@@ -124,7 +125,8 @@ def outcome(case: Case, record: dict) -> str:
 
 def run_matrix(spec_path: Path, out: Path, sigma3: list[float], quick: bool = False,
                only: Optional[list[str]] = None, workers: Optional[int] = None,
-               truth_scale: float = DEFAULT_SCALE, options: Optional[Options] = None) -> pd.DataFrame:
+               truth_scale: float = DEFAULT_SCALE, options: Optional[Options] = None,
+               specimens: int = 1) -> pd.DataFrame:
     options = options or Options()
     base = load_spec(spec_path)
     runs = out / "runs"
@@ -136,7 +138,8 @@ def run_matrix(spec_path: Path, out: Path, sigma3: list[float], quick: bool = Fa
         data = out / case.label / "data"
         case_base = rebuild(base, case.base_update) if case.base_update else base
         truth = synth(case_base, case.effects, case.sigma3 or sigma3, data, runs, Noise(), seed=base.seed + case.seed_offset,
-                      scale=truth_scale, workers=workers, truth_path=out / case.label / "truth.json", heights=case.heights)
+                      scale=truth_scale, workers=workers, truth_path=out / case.label / "truth.json", heights=case.heights,
+                      specimens=case.specimens or specimens)
         t_synth = time.perf_counter() - start
         result = diagnose(case_base, truth["files"], runs, replace(options, exclude=case.exclude, workers=workers))
         record = write_report(result, out / case.label / "diagnosis")
@@ -147,6 +150,7 @@ def run_matrix(spec_path: Path, out: Path, sigma3: list[float], quick: bool = Fa
             "excluded": ", ".join(case.exclude),
             "heights_mm": ", ".join(f"{1e3 * h:g}" for h in case.heights) if case.heights else "",
             "sigma3_kPa": ", ".join(f"{p / 1e3:g}" for p in (case.sigma3 or sigma3)),
+            "specimens": case.specimens or specimens,
             "grain_mm": ", ".join(f"{1e3 * p.diameter:g}" for p in case_base.particles.psd),
             "named": ", ".join(record["named_effects"]) or "none",
             "verdict": record["verdict"], "confidence": record["confidence"], "outcome": outcome(case, record),
@@ -193,6 +197,8 @@ def main(argv: Optional[list[str]] = None) -> int:
     # lower packing scatter
     parser.add_argument("--truth-scale", type=float, default=DEFAULT_SCALE,
                         help=f"size factor of the truth's sample (default {DEFAULT_SCALE}: twice the grains)")
+    parser.add_argument("--specimens", type=int, default=1,
+                        help="replicate truth specimens per test, for the cases that do not set their own")
     args = parser.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -200,7 +206,7 @@ def main(argv: Optional[list[str]] = None) -> int:
     with sigterm_stops_solvers():  # a killed matrix stops its solvers (no orphans), statuses say why
         table = run_matrix(Path(args.spec), out, args.sigma3, args.quick, args.only, args.workers,
                            args.truth_scale, Options(refit_iterations=args.refit_iterations,
-                                                     gap_seeds=args.gap_seeds))
+                                                     gap_seeds=args.gap_seeds), args.specimens)
     cols = ["case", "true", "excluded", "named", "verdict", "confidence", "outcome", "rms_q_base_kPa",
             "rms_q_final_kPa", "runs_started", "diagnose_s"]
     print()

@@ -87,6 +87,7 @@ class Candidate:
     reasons: list[str] = field(default_factory=list)  # ranking and seeding notes; the decision's are in decision
     similar_to: list[str] = field(default_factory=list)
     noise_correlation: float = 0.0  # of its refit's DEM noise with the base's (same packing seeds)
+    bound_notes: list[str] = field(default_factory=list)  # parameters of its refit that end on a prior bound
 
 
 @dataclass
@@ -457,11 +458,16 @@ def diagnose(base: Spec, measured_paths: Sequence[str | Path], runs_root: Path,
     elif accepted:
         chosen = [n for n in (pair["effects"] if pair and pair["accepted"] else [accepted[0]])]
         verdict = "effect"
-        confidence = "high" if chi2_final_per <= limit else "low"
+        pinned = [note.split(" ends on")[0] for n in chosen for note in by_name[n].bound_notes]
+        confidence = "high" if chi2_final_per <= limit and not pinned else "low"
+        why = []
+        if chi2_final_per > limit:
+            why.append(f"χ²/n_eff = {chi2_final_per:.2f} after adding it, above {limit:.2f}: it explains part of "
+                       f"the gap only")
+        if pinned:
+            why.append(f"its fit ends on the prior bound of {', '.join(pinned)}: the values are suspect")
         message = (f"missing effect: {' + '.join(LIBRARY[n].title for n in chosen)}"
-                   + ("" if confidence == "high" else
-                      f" (low confidence: χ²/n_eff = {chi2_final_per:.2f} after adding it, above "
-                      f"{limit:.2f}: it explains part of the gap only)"))
+                   + (f" (low confidence: {'; '.join(why)})" if why else ""))
     elif chi2_base_per <= limit:
         verdict, confidence = "none_needed", "high"
         message = (f"no missing effect is needed: the calibrated base model fits the data within their noise "
@@ -569,7 +575,8 @@ def _decide_all(ctx: "_Context", by_name: dict[str, Candidate], refit_names: lis
         c.decision = decide(base_fit.chi2, k_base, res.chi2, len(p_names), noise.n_eff_total, loo_base,
                             loo_ext, at_null, options.bic_threshold, sd, c.noise_correlation)
         c.status = "accepted" if c.decision.accepted else "rejected"
-        for note in bound_notes(p_names, res.x, prob.lo, prob.hi, ctx.parameters):
+        c.bound_notes = bound_notes(p_names, res.x, prob.lo, prob.hi, ctx.parameters)
+        for note in c.bound_notes:
             if note not in c.reasons:  # a marginal decision is made twice
                 c.reasons.append(note)
         if c.decision.accepted:
