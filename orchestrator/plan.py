@@ -31,8 +31,11 @@ GRAVITY_LOOSE_FRACTION = 0.25
 GROWTH_RATE_FACTOR = 20.0
 #: Integral time of the wall servo, in control intervals (removes the lag behind dilation).
 LAME_INTEGRAL_INTERVALS = 10
-#: The Lamé loop gain estimate (M = k/d overestimates the packing stiffness) above which we warn.
-LOOP_GAIN_WARNING = 5.0
+#: Largest Lamé loop gain estimate λ·C·M/R (M = k/d overestimates the packing stiffness). The wall
+#: rule R += λ C (σr − σ3) per interval is a discrete integrator: at a higher gain it over-corrects,
+#: and a 6075-grain, D = 24 mm sample's wall locked into a ±max_wall_step limit cycle (gain 4.27;
+#: 3.0 did not settle either; 2.5 and 2.0 settled). A higher estimate lowers the relaxation to this.
+LAME_MAX_LOOP_GAIN = 2.0
 #: Default servo control period, in critical time steps (spec: boundary.control_time).
 CONTROL_CRITICAL_STEPS = 10.0
 #: Fewest time steps in one control interval (the YADE sampler reads forces every 5 steps).
@@ -95,6 +98,8 @@ class Plan:
     max_wall_step: float
     lame_step: float
     lame_integral: float
+    lame_relaxation: float  # λ the wall rule uses: boundary.relaxation, lowered to cap the loop gain
+    lame_loop_gain: float  # the loop gain estimate λ·C·M/R at that λ (at most LAME_MAX_LOOP_GAIN)
     # platen servo
     platen_gain: float
     # generation
@@ -243,9 +248,11 @@ def make_plan(spec: Spec, classes: list[tuple[float, int]] | None = None) -> Pla
     outer = radius0 + b.thickness
     compliance = lame_compliance(radius0, outer, b.youngs_modulus, b.poisson_ratio)
     loop_gain = b.relaxation * compliance * modulus / radius0
-    if loop_gain > LOOP_GAIN_WARNING:
-        notes.append(f"Lamé loop gain λ·C·M/R ≈ {loop_gain:.2f} (estimate) is high: the wall may oscillate; "
-                     "raise boundary.youngs_modulus or thickness, or lower relaxation")
+    lame_relaxation = b.relaxation
+    if loop_gain > LAME_MAX_LOOP_GAIN:
+        lame_relaxation = b.relaxation * LAME_MAX_LOOP_GAIN / loop_gain
+        notes.append(f"Lamé loop gain λ·C·M/R ≈ {loop_gain:.2f} (estimate) is above {LAME_MAX_LOOP_GAIN:g}: the wall "
+                     f"servo uses relaxation {lame_relaxation:.3g} instead of {b.relaxation:g} (it would oscillate)")
     platen_gain = b.relaxation * (s.height / 2) / modulus / (control * dt)
 
     def chunks(steps: float) -> int:
@@ -298,7 +305,9 @@ def make_plan(spec: Spec, classes: list[tuple[float, int]] | None = None) -> Pla
         lame_outer_radius=outer, lame_compliance=compliance, control_interval=control,
         control_time=control * dt,
         max_wall_speed=max_speed, max_wall_step=max_speed * control * dt,
-        lame_step=b.relaxation * compliance, lame_integral=1.0 / LAME_INTEGRAL_INTERVALS, platen_gain=platen_gain,
+        lame_step=lame_relaxation * compliance, lame_integral=1.0 / LAME_INTEGRAL_INTERVALS,
+        lame_relaxation=lame_relaxation, lame_loop_gain=lame_relaxation * compliance * modulus / radius0,
+        platen_gain=platen_gain,
         initial_scale=scale, growth_steps=growth_steps, settle_steps=settle_steps, gravity=gravity,
         approach_steps=approach_steps, approach_clearance=0.5 * d_mean + 0.5 * d_max,
         sigma3=sigma3, iso_max_chunks=iso_chunks,
