@@ -75,3 +75,25 @@ def test_control_period_is_a_physical_time_independent_of_the_time_step():
     # the servo's physical gains do not depend on the resolution
     assert finer.platen_gain == pytest.approx(base.platen_gain, rel=1e-9)
     assert finer.lame_step == pytest.approx(base.lame_step)
+
+
+def test_the_isotropic_stage_starts_on_the_control_grid():
+    """fix ave/time and ave/atom give their averages at multiples of the control interval in
+    absolute steps; the generation runs must end on that grid whatever the interval (83 steps
+    here, a time step of 0.12 critical: 41 intervals of growth do not split evenly into 10 runs)."""
+    import re
+
+    from orchestrator.api import render_spec
+    from orchestrator.specio import rebuild
+
+    spec = rebuild(load_spec(SMOKE), {"numerics": {"timestep_fraction": 0.12}})
+    plan = make_plan(spec)
+    chunks = 10 if plan.growth_steps // plan.control_interval >= 10 else plan.growth_steps // plan.control_interval
+    assert plan.control_interval == 83 and (plan.growth_steps // chunks) * chunks != plan.growth_steps
+    deck = render_spec(spec).files["in.triaxial"]
+    generation = deck.split('print "CTT_STAGE generation"')[1].split('print "CTT_STAGE isotropic"')[0]
+    loops = int(re.search(r"variable k loop (\d+)", generation).group(1))
+    runs = [int(n) for n in re.findall(r"^run\s+(\d+)", generation, re.M)]
+    assert loops == chunks and len(runs) == 2  # the growth chunk (looped) and the settling run
+    assert (loops * runs[0] + runs[1]) % plan.control_interval == 0
+    assert loops * runs[0] + runs[1] == plan.growth_steps + plan.settle_steps

@@ -133,6 +133,11 @@ def render(spec_dict: dict[str, Any], plan: Plan, packing: PreparedPacking, spec
     model, model_args = _model(contact["law"])
     rolling = bool(contact.get("rolling_friction"))
     growth_chunks = max(1, min(GROWTH_CHUNKS, plan.growth_steps // plan.control_interval))
+    growth_chunk_steps = plan.growth_steps // growth_chunks
+    # the chunks' rounding remainder is settled at full size, so that the isotropic stage starts on
+    # the control grid: fix ave/time and ave/atom count Nfreq in absolute steps, and off the grid the
+    # servo would read averages up to one interval old
+    settle_run_steps = plan.settle_steps + plan.growth_steps - growth_chunks * growth_chunk_steps
     n_types = plan.n_types
     pairs = {key: getattr(plan, key) for key in PAIR_KEYS}
     per_type = {"youngs": plan.youngs, "poisson": plan.poisson}
@@ -161,7 +166,7 @@ def render(spec_dict: dict[str, Any], plan: Plan, packing: PreparedPacking, spec
         model_args=model_args, rolling=rolling, rolling_args=" rolling_friction epsd2" if rolling else "",
         pi=math.pi, two_pi=2 * math.pi, clamp=_clamp,
         generation=spec_dict["sample"]["generation"]["method"],
-        growth_chunks=growth_chunks, growth_chunk_steps=plan.growth_steps // growth_chunks,
+        growth_chunks=growth_chunks, growth_chunk_steps=growth_chunk_steps, settle_run_steps=settle_run_steps,
         sample_every=SAMPLE_EVERY if plan.control_interval % SAMPLE_EVERY == 0 else 1,
         iso_tolerance=spec_dict["stages"]["isotropic"]["tolerance"],
         iso_max_unbalanced=spec_dict["stages"]["isotropic"]["max_unbalanced"],
