@@ -1,7 +1,8 @@
 """``make validate-diagnose``: the full matrix of hidden effects, named against true.
 
 Every usable library effect is hidden at two strengths in synthetic data (:mod:`.synth`, another
-packing seed, twice the grains, correlated noise), plus null cases (no effect, two truth
+packing seed, twice the grains, each test the mean of four replicate specimens, correlated
+noise), plus null cases (no effect, two truth
 seeds) and "not in the library" cases (an effect hidden and removed from the candidates).
 Each case runs ``diagnose`` on the tiny smoke sample; all cases share one runs root, so the
 base runs are computed once. Prints (and writes to ``OUT/matrix.md`` and ``matrix.csv``) the
@@ -38,6 +39,11 @@ STRENGTHS = {
     "membrane_restraint": (600.0, 2000.0),
     "apparatus_compliance": (3e-8, 8e-8),
 }
+
+#: replicate truth specimens per test: the "measured" curve is their mean, as a laboratory reports
+#: repeated tests. One specimen's packing scatter was the floor of the q gap (null cases 9-12 kPa
+#: RMS); with four, the two-height null case's gap fell from 11.1 to 6.2 kPa (measured)
+MATRIX_SPECIMENS = 4
 
 
 
@@ -126,7 +132,7 @@ def outcome(case: Case, record: dict) -> str:
 def run_matrix(spec_path: Path, out: Path, sigma3: list[float], quick: bool = False,
                only: Optional[list[str]] = None, workers: Optional[int] = None,
                truth_scale: float = DEFAULT_SCALE, options: Optional[Options] = None,
-               specimens: int = 1) -> pd.DataFrame:
+               specimens: int = MATRIX_SPECIMENS) -> pd.DataFrame:
     options = options or Options()
     base = load_spec(spec_path)
     runs = out / "runs"
@@ -197,8 +203,9 @@ def main(argv: Optional[list[str]] = None) -> int:
     # lower packing scatter
     parser.add_argument("--truth-scale", type=float, default=DEFAULT_SCALE,
                         help=f"size factor of the truth's sample (default {DEFAULT_SCALE}: twice the grains)")
-    parser.add_argument("--specimens", type=int, default=1,
-                        help="replicate truth specimens per test, for the cases that do not set their own")
+    parser.add_argument("--specimens", type=int, default=MATRIX_SPECIMENS,
+                        help=f"replicate truth specimens per test (default {MATRIX_SPECIMENS}), for the cases "
+                             "that do not set their own")
     args = parser.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
