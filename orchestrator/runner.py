@@ -128,7 +128,7 @@ class Stopped(KeyboardInterrupt):
     """Raised in a thread running a solver when a stop was requested (:func:`request_stop`)."""
 
 
-class _StopRequest:
+class StopRequest:
     """A stop every solver of this process obeys, whichever thread runs it (a series runs its
     members in worker threads, and a signal reaches only the main thread)."""
 
@@ -137,7 +137,8 @@ class _StopRequest:
         self.reason = ""
 
 
-_STOP = _StopRequest()
+_STOP = StopRequest()
+_THREAD = threading.local()  # a stop request for the solvers of one thread only (:func:`thread_stop`)
 
 
 def request_stop(reason: str) -> None:
@@ -149,6 +150,29 @@ def request_stop(reason: str) -> None:
 def clear_stop() -> None:
     """Withdraw a stop request (once every solver it concerned has stopped)."""
     _STOP.event.clear()
+
+
+@contextlib.contextmanager
+def thread_stop(request: "StopRequest") -> Iterator["StopRequest"]:
+    """While inside, the solvers this thread runs also obey ``request`` (set its ``event`` from any
+    thread, with its ``reason``): a stop meant for one task, not for every solver of the process
+    (a Dask worker runs other clients' tasks too)."""
+    previous = getattr(_THREAD, "request", None)
+    _THREAD.request = request
+    try:
+        yield request
+    finally:
+        _THREAD.request = previous
+
+
+def _stop_requested() -> Optional[str]:
+    """The reason of a pending stop request for this thread's solver (None: none)."""
+    if _STOP.event.is_set():
+        return _STOP.reason
+    local = getattr(_THREAD, "request", None)
+    if local is not None and local.event.is_set():
+        return local.reason
+    return None
 
 
 def stop_reason(stop: BaseException) -> str:
@@ -185,9 +209,10 @@ def execute(run: RunDir, command: SolverCommand, timeout: float,
             on_poll: Optional[Callable[[], None]] = None, poll_seconds: float = 0.5) -> float:
     """Run the solver in ``run.path``; return its wall time. Raise SolverFailed on any failure."""
     stdout_path, stderr_path = run.path / "stdout.txt", run.path / "stderr.txt"
-    if _STOP.event.is_set():
-        run.write_status(state="failed", reason=_STOP.reason)
-        raise Stopped(_STOP.reason)
+    pending = _stop_requested()
+    if pending is not None:
+        run.write_status(state="failed", reason=pending)
+        raise Stopped(pending)
     run.write_status(state="running", command=command.argv, started=time.time(), reason=None)
     start = time.perf_counter()
     with open(stdout_path, "w") as out, open(stderr_path, "w") as err:
@@ -202,8 +227,9 @@ def execute(run: RunDir, command: SolverCommand, timeout: float,
             hook()
         try:
             while not exited.wait(poll_seconds):
-                if _STOP.event.is_set():
-                    raise Stopped(_STOP.reason)
+                pending = _stop_requested()
+                if pending is not None:
+                    raise Stopped(pending)
                 if on_poll:
                     on_poll()
                 if time.perf_counter() - start > timeout:

@@ -22,25 +22,30 @@ recorded with its reason and never stops the others. The series directory
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import itertools
 import json
 import os
+import threading
 import time
+import uuid
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal, Optional, Sequence, Union
+from typing import Any, Iterator, Literal, Optional, Sequence, Union
 
 import pandas as pd
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from .errors import CttError, SpecError
-from .runner import clear_stop, request_stop, stop_reason
+from .runner import StopRequest, clear_stop, request_stop, stop_reason, thread_stop
 from .spec import Spec
 from .specio import merge, parse_spec, read_yaml, spec_to_dict
 
 Scalar = Union[float, int, str, bool]
+DASK_STOP_POLL_SECONDS = 1.0  # how often a member on a Dask worker looks for the series' stop
+DASK_STOP_WAIT_SECONDS = 60.0  # how long a stopped series waits for its Dask members to stop
 
 
 class SeriesBlock(BaseModel):
@@ -144,8 +149,54 @@ def load_series(path: Path, sweep: Optional[dict[str, list[Scalar]]] = None, mod
 
 
 def run_member_task(spec_data: dict[str, Any], runs_root: str, np: int, timeout: float,
-                    force: bool) -> dict[str, Any]:
-    """Run one member (in a thread or on a Dask worker); never raises, reports how it ended."""
+                    force: bool, stop_event: Optional[str] = None) -> dict[str, Any]:
+    """Run one member (in a thread or on a Dask worker); never raises, reports how it ended.
+    ``stop_event``: the name of the series' Dask stop event (:func:`_watch_dask_stop`)."""
+    with contextlib.ExitStack() as stack:
+        if stop_event:
+            request = stack.enter_context(_watch_dask_stop(stop_event))
+            if request.event.is_set():  # the series was stopped before this member started
+                return {"state": "not started", "reason": request.reason, "run_dir": None, "seconds": 0.0}
+        return _run_member(spec_data, runs_root, np, timeout, force)
+
+
+@contextlib.contextmanager
+def _watch_dask_stop(name: str) -> Iterator[StopRequest]:
+    """On a Dask worker: while inside, a watcher thread waits on the series' distributed Event
+    ``name`` and, when the client sets it (SIGTERM or Ctrl-C there), stops this task's solver with
+    the reason the client stored in the Variable of the same name. Only this task's solver: the
+    worker may be running other clients' tasks."""
+    from dask.distributed import Event, Variable
+
+    request, done = StopRequest(), threading.Event()
+    event, reason = Event(name), Variable(name)
+
+    def stopped(wait: float) -> bool:
+        if not event.wait(timeout=wait):
+            return False
+        request.reason = str(reason.get(timeout=5))
+        request.event.set()
+        return True
+
+    def watch() -> None:
+        try:
+            while not done.is_set() and not stopped(DASK_STOP_POLL_SECONDS):
+                pass
+        except Exception:  # the scheduler went away: nothing more to watch
+            return
+
+    stopped(0)
+    watcher = threading.Thread(target=watch, daemon=True)
+    with thread_stop(request):
+        if not request.event.is_set():
+            watcher.start()
+        try:
+            yield request
+        finally:
+            done.set()
+
+
+def _run_member(spec_data: dict[str, Any], runs_root: str, np: int, timeout: float, force: bool) -> dict[str, Any]:
     from .api import run_loaded
 
     spec = Spec.model_validate(spec_data)
@@ -174,14 +225,24 @@ def _execute(series: Series, runs_root: Path, workers: int, np: int, timeout: fl
 
         bar = tqdm(total=len(payloads), unit="member", desc=series.name)
     if dask:
-        from dask.distributed import Client, as_completed as dask_completed
+        from dask.distributed import Client, Event, Variable, as_completed as dask_completed, wait
 
         with Client(dask) as client:
-            futures = {client.submit(run_member_task, *p, pure=False): i for i, p in enumerate(payloads)}
-            for future in dask_completed(futures):
-                results[futures[future]] = future.result()
-                if bar:
-                    bar.update()
+            name = f"ctt-stop-{uuid.uuid4().hex}"
+            stop, reason = Event(name, client=client), Variable(name, client=client)
+            futures = {client.submit(run_member_task, *p, stop_event=name, pure=False): i
+                       for i, p in enumerate(payloads)}
+            try:
+                for future in dask_completed(futures):
+                    results[futures[future]] = future.result()
+                    if bar:
+                        bar.update()
+            except KeyboardInterrupt as interrupted:  # stop the solvers on the workers too, and record why
+                reason.set(stop_reason(interrupted))
+                stop.set()
+                # running members stop their solvers within a poll; members not started return at once
+                wait(list(futures), timeout=DASK_STOP_WAIT_SECONDS)
+                raise
     else:
         with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:
             futures = {pool.submit(run_member_task, *p): i for i, p in enumerate(payloads)}
