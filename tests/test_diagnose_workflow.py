@@ -192,3 +192,15 @@ def test_an_effect_whose_fit_ends_on_its_prior_bound_is_named_with_low_confidenc
     assert result.verdict == "effect" and result.accepted[0] == "rolling_resistance", result.message
     assert result.confidence == "low" and "prior bound of rolling_friction" in result.message
     assert "above" not in result.message  # low for the bound alone
+
+
+def test_an_explanation_within_the_priors_is_preferred_to_one_on_a_bound():
+    """Measured on hidden rolling resistance: membrane restraint had the lower χ², but only with
+    friction at 1 and E_m t_m at 2000 N/m (both prior bounds); rolling resistance fitted inside
+    its priors. The one within the priors comes first; among equals, the lower χ²."""
+    chi2 = {"membrane_restraint": 128.0, "rolling_resistance": 299.0, "size_dispersion": 150.0}
+    pinned = {"membrane_restraint": True, "rolling_resistance": False, "size_dispersion": False}
+    assert workflow.prefer_within_priors(list(chi2), chi2, pinned) == [
+        "size_dispersion", "rolling_resistance", "membrane_restraint"]
+    assert workflow.prefer_within_priors(list(chi2), chi2, {}) == [
+        "membrane_restraint", "size_dispersion", "rolling_resistance"]

@@ -146,7 +146,8 @@ LIBRARY: dict[str, Effect] = {e.name: e for e in [
         "The rubber membrane's axial stress 4 E_m t_m εa / D (Henkel & Gilbert), added to the rigid-wall model's "
         "q as the lab measures it (post-processing, no solver run).",
         "q grows linearly with strain on top of the model: the gap widens steadily at large strain, εv unchanged",
-        Parameter("membrane_em_tm", "transform:membrane", 0.0, 5000.0, unit="N/m",
+        # up to 2000 N/m: latex (E_m about 1.4 MPa, ASTM D4767; 0.3-0.6 mm: 420-840 N/m) up to 1.4 mm thick
+        Parameter("membrane_em_tm", "transform:membrane", 0.0, 2000.0, unit="N/m",
                   description="membrane modulus × thickness E_m t_m"),
         probe=600.0, kind="transform",
         transform=lambda c, v, spec: transforms.membrane_restraint(c, v, spec.sample.diameter)),

@@ -76,7 +76,13 @@ def _set_stiffness(data: SpecDict, value: float, base: Spec) -> SpecDict:
     return set_path(data, "contact.ks", float(f"{float(base.contact.ks) * factor:.9g}"))  # type: ignore[arg-type]
 
 
-def base_parameters(base: Spec, friction_range: tuple[float, float] = (0.05, 2.0),
+#: the prior of sliding friction: mineral and glass grains slide at μ 0.1-0.8 (quartz about 0.5).
+#: Above 1 the fit only uses friction to stand in for something else (measured: hidden rolling
+#: resistance was "explained" by μ 1.9 plus a membrane restraint of 2272 N/m)
+FRICTION_PRIOR = (0.05, 1.0)
+
+
+def base_parameters(base: Spec, friction_range: tuple[float, float] = FRICTION_PRIOR,
                     stiffness_factor: float = 5.0) -> list[tuple[Parameter, float]]:
     """The base model's own parameters with their starting values: friction and stiffness."""
     mu0 = base.contact.friction

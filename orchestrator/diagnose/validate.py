@@ -36,7 +36,7 @@ STRENGTHS = {
     "platen_friction": (0.3, 0.5),
     "stiffness_ratio": (2.0, 3.5),
     "size_dispersion": (0.15, 0.35),
-    "membrane_restraint": (600.0, 2000.0),
+    "membrane_restraint": (600.0, 1500.0),  # inside the prior (0-2000 N/m): a truth on the bound would be pinned
     "apparatus_compliance": (3e-8, 8e-8),
 }
 

@@ -367,8 +367,10 @@ def diagnose(base: Spec, measured_paths: Sequence[str | Path], runs_root: Path,
                        np.append(trust, EFFECT_TRUST))
         problems.append((p_names, prob))
         refit_names.append(s.name)
-        # two starts: the step from the calibrated base, and one from the base as given (the base
-        # calibration may have bent the base parameters to mimic the effect)
+        # three starts: the step from the calibrated base; one from the base as given (the base
+        # calibration may have bent the base parameters to mimic the effect); and the effect alone
+        # added to the base as given (measured: with hidden rolling resistance μr 0.15 the calibration
+        # pushed friction to 1, and both other starts crawled along the friction-rolling valley)
         support = [(np.append(x, x_null), y) for x, y in _points(ctx, kept, names)]
         x_probe = c.effect.parameter.to_x(c.effect.probe)
         support.append((np.append(base_fit.x, x_probe), base_fit.y + d * (x_probe - x_null)))
@@ -376,8 +378,10 @@ def diagnose(base: Spec, measured_paths: Sequence[str | Path], runs_root: Path,
         support.append((np.append(x_start, x_probe), y_start + d_given * (x_probe - x_null)))
         prob.support.extend(support)
         from_given = LocalModel(np.append(x_start, x_null), y_start, np.column_stack([J, d_given]))
+        effect_only = np.arange(len(p_names)) == len(names)
         starts.append([solve_step(model, y_meas, w, prob.lo, prob.hi, prob.trust),
-                       solve_step(from_given, y_meas, w, prob.lo, prob.hi, 2 * prob.trust)])
+                       solve_step(from_given, y_meas, w, prob.lo, prob.hi, 2 * prob.trust),
+                       solve_step(from_given, y_meas, w, prob.lo, prob.hi, 2 * prob.trust, free=effect_only)])
     results = _lockstep(ctx, problems, kept, options.refit_iterations, "refit", starts)
 
     # ---- confirmation on fresh seeds: the decisions and the gaps do not reuse the selection's luck
@@ -408,7 +412,12 @@ def diagnose(base: Spec, measured_paths: Sequence[str | Path], runs_root: Path,
         accepted = _decide_all(ctx, by_name, refit_names, problems, results, base_fit, theta_base, noise, kept,
                                blocks, loo_base, k_model, len(names))
     pred_base = kept.get(_key(theta_base), pred_base)
-    accepted.sort(key=lambda n: by_name[n].fit.chi2)  # type: ignore[union-attr]
+    accepted = prefer_within_priors(accepted, {n: by_name[n].fit.chi2 for n in accepted},  # type: ignore[union-attr]
+                                    {n: bool(by_name[n].bound_notes) for n in accepted})
+    for n in accepted[1:]:
+        if by_name[n].bound_notes and not by_name[accepted[0]].bound_notes:
+            by_name[n].reasons.append(f"not preferred: its fit needs a prior bound, {by_name[accepted[0]].effect.title} "
+                                      f"fits within its priors")
 
     # ---- look-alikes among the accepted, and the best pair
     # look-alike signatures (|cos| ≥ 0.9) are reported; accepted effects count as indistinguishable
@@ -582,6 +591,15 @@ def _decide_all(ctx: "_Context", by_name: dict[str, Candidate], refit_names: lis
         if c.decision.accepted:
             accepted.append(name)
     return accepted
+
+
+def prefer_within_priors(accepted: Sequence[str], chi2: dict[str, float], pinned: dict[str, bool]) -> list[str]:
+    """The accepted effects, best first: those whose refit ends inside every prior before those that
+    end on a prior bound, each group by χ². A fit on a bound says that the data pull the parameter
+    past what the prior allows as physical, so its χ² is no fair score against an explanation
+    that fits within the priors (measured: hidden rolling resistance was "explained" better by
+    membrane restraint, but only with friction at its bound of 1 and E_m t_m at 2000 N/m)."""
+    return sorted(accepted, key=lambda n: (pinned.get(n, False), chi2[n]))
 
 
 def bound_notes(names: Sequence[str], x: np.ndarray, lo: np.ndarray, hi: np.ndarray,
