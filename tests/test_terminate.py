@@ -26,12 +26,16 @@ def _alive(pid: int) -> bool:
 
 
 def test_sigterm_stops_the_solver_and_records_why(tmp_path):
-    ctt = subprocess.Popen([sys.executable, "-m", "orchestrator.cli", "run", str(SMOKE), "--runs-dir", str(tmp_path),
+    # the slow shear: the smoke run itself takes about 1 s of solver time on an idle machine, which
+    # the signal, sent 1 s after the solver started, could miss (measured: the run had finished)
+    slow = _slow_smoke(tmp_path)
+    runs = tmp_path / "runs"
+    ctt = subprocess.Popen([sys.executable, "-m", "orchestrator.cli", "run", str(slow), "--runs-dir", str(runs),
                             "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     status, deadline = {}, time.time() + 60
     while time.time() < deadline and "solver_pid" not in status:
         time.sleep(0.2)
-        found = list(tmp_path.glob("*/status.json"))
+        found = list(runs.glob("*/status.json"))
         if found:
             try:
                 status = json.loads(found[0].read_text())
