@@ -151,7 +151,7 @@ def _cmd_diagnose(args: argparse.Namespace) -> int:
                       top=args.top, effects=args.effects, exclude=args.exclude or (),
                       include_expensive=args.include_expensive, bic_threshold=args.bic_threshold,
                       pairs=args.pairs, confirm_seeds=args.confirm_seeds, max_seeds=args.max_seeds,
-                      gap_seeds=args.gap_seeds,
+                      gap_seeds=args.gap_seeds, resolution_scale=args.resolution_scale,
                       workers=args.workers, dask=args.dask, timeout=args.timeout)
     result = diagnose(load_spec(args.spec), args.measured, Path(args.runs_dir), options)
     for line in cli_lines(write_report(result, Path(args.out))):
@@ -256,6 +256,9 @@ def _add_diagnose_parsers(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--max-seeds", type=int, default=10,
                    help="a decision that fails only the DEM-noise margin may add fresh seeds up to this many "
                         "per point (0: never)")
+    p.add_argument("--resolution-scale", type=float, default=1.26,
+                   help="also run the base with its sample this much larger (1.26: twice the grains); the change "
+                        "of its mean is the model's resolution discrepancy in the noise (0: off)")
     p.add_argument("--pairs", action="store_true", help="also refit the two best accepted effects together")
     p.add_argument("--workers", type=int, default=None)
     p.add_argument("--dask", metavar="ADDRESS", default=None)

@@ -132,3 +132,35 @@ def test_feature_scatter_is_pooled_per_sample_geometry():
     assert out[peak[0]] < 1.5 < 5 < out[peak[2]]  # not averaged with the other geometry
     same = regularize(build_layout(files[:2]), np.ones(build_layout(files[:2]).n))
     np.testing.assert_allclose(same, regularize(layout, np.ones(layout.n))[: len(same)])
+
+
+def test_resolution_variance_recovers_a_size_bias_and_not_scatter():
+    """A size bias (the larger sample's mean q 5 kPa lower everywhere) comes back as σ_res ≈ 5 kPa;
+    with no bias, the packing scatter of the two means is subtracted and σ_res stays near zero;
+    σ_res² adds to every row's σ²."""
+    from orchestrator.diagnose.noise import resolution_variance, seed_variance
+
+    rng = np.random.default_rng(6)
+    data, layout, y_meas, groups = _layout_and_groups(rng, n_groups=6)
+    var_seed = seed_variance(layout, groups)
+    q_rows = layout.mask(kind="q")
+
+    def draws(k: int, shift: float, scatter: float) -> np.ndarray:
+        out = np.tile(y_meas, (k, 1))
+        for s in range(k):
+            out[s, q_rows] += shift + scatter * 3e3 * _ar1(int(q_rows.sum()), 0.9, rng)
+        return out
+
+    small = draws(2, 0.0, 1.0)
+    biased = resolution_variance(layout, small, draws(2, -5e3, 1 / np.sqrt(2)), var_seed, 2.0)
+    assert float(np.sqrt(np.mean(biased[q_rows]))) == pytest.approx(5e3, rel=0.35)
+    unbiased = [resolution_variance(layout, draws(2, 0.0, 1.0), draws(2, 0.0, 1 / np.sqrt(2)), var_seed, 2.0)
+                for _ in range(20)]
+    assert float(np.sqrt(np.mean([u[q_rows].mean() for u in unbiased]))) < 2e3  # scatter mostly subtracted
+    assert all(np.all(u >= 0) for u in unbiased)
+    sm = measurement_sigma(layout, data)
+    plain = build_noise(layout, y_meas, sm, groups, 3)
+    with_res = build_noise(layout, y_meas, sm, groups, 3, var_resolution=biased)
+    np.testing.assert_allclose(with_res.sigma**2, plain.sigma**2 + biased, rtol=1e-9)
+    np.testing.assert_allclose(with_res.sigma_res, np.sqrt(biased))
+    assert plain.sigma_res is None

@@ -2,7 +2,7 @@
 
 The residual model − measured of one row has the variance
 
-    σ² = σ_meas² + σ_seed² (1/R + 1/K) + σ_floor²
+    σ² = σ_meas² + σ_seed² (1/R + 1/K) + σ_res² + σ_floor²
 
 - σ_meas: the file's stated one-sigma uncertainty (``q_err``, ``eps_v_err`` columns) at the
   curve points, propagated to the features by Monte Carlo (independent points);
@@ -12,6 +12,15 @@ The residual model − measured of one row has the variance
   (``# specimens = R``), hence 1/R + 1/K). Stress-like features are pooled across the
   confining pressures relative to σ3, among the tests of one sample geometry (height and
   diameter); curve variances are smoothed along the strain, per test;
+- σ_res: the model's resolution discrepancy. A measured specimen holds more grains than the
+  model's sample, and a DEM sample's mean response depends on its size (boundary layers at the
+  walls and platens, fewer grains across). The base model is also run with its sample's height
+  and diameter scaled up (``resolution_scale``, default 1.26: twice the grains, same porosity);
+  the squared change of its mean, less the share of that change that is packing scatter,
+  σ_seed² (1/K + 1/(K' g)) with g the grain ratio, pooled like σ_seed, is the variance of the part
+  of the gap that no parameter of the model can remove. It is the discrepancy against a specimen
+  of twice the grains: against a far larger laboratory specimen it is a lower bound (about half
+  the bias, if the bias goes as 1/N);
 - σ_floor: a small floor (0.5 % of the scale of the row) so that no row has zero noise.
 
 Curve points are correlated (neighbouring points of one curve move together). The lag-1
@@ -51,6 +60,7 @@ class NoiseModel:
     rho: dict[tuple[int, str], float]
     n_eff: dict[tuple[int, str], float]
     n_features: int
+    sigma_res: Optional[np.ndarray] = None  # the resolution discrepancy per row (None: not estimated)
 
     @property
     def n_eff_total(self) -> float:
@@ -229,13 +239,37 @@ def specimens_per_row(layout: Layout) -> np.ndarray:
     return np.array([layout.blocks[r.block].specimens for r in layout.rows], dtype=float)
 
 
-def build_noise(layout: Layout, y_meas: np.ndarray, sigma_meas: np.ndarray, groups: Sequence[np.ndarray],
-                n_seeds: int, rho_override: Optional[float] = None) -> NoiseModel:
-    """The noise model from the stated uncertainty and the seed groups (K × n per θ)."""
+def seed_variance(layout: Layout, groups: Sequence[np.ndarray]) -> np.ndarray:
+    """σ_seed² per row: the pooled, regularized scatter of one packing (zeros without two seeds)."""
     var_seed, dof = pooled_variance(groups)
-    var_seed = regularize(layout, var_seed) if dof else np.zeros(layout.n)
+    return regularize(layout, var_seed) if dof else np.zeros(layout.n)
+
+
+def resolution_variance(layout: Layout, small: np.ndarray, large: np.ndarray, var_seed: np.ndarray,
+                        grain_ratio: float) -> np.ndarray:
+    """σ_res² per row from per-seed vectors of one point at the model's size (``small``, K × n)
+    and with ``grain_ratio`` times the grains (``large``, K' × n).
+
+    The squared difference of the two means, less its packing-scatter share
+    σ_seed² (1/K + 1/(K' g)) (a sample of g times the grains scatters about g times less), is pooled
+    like σ_seed (features across σ3, curves smoothed along the strain) and clipped at zero.
+    """
+    small, large = np.atleast_2d(np.asarray(small, float)), np.atleast_2d(np.asarray(large, float))
+    delta = np.nanmean(large, axis=0) - np.nanmean(small, axis=0)
+    scatter = var_seed * (1 / small.shape[0] + 1 / (large.shape[0] * max(grain_ratio, 1.0)))
+    excess = np.where(np.isfinite(delta), delta**2 - scatter, 0.0)
+    return np.clip(regularize(layout, excess), 0.0, None)
+
+
+def build_noise(layout: Layout, y_meas: np.ndarray, sigma_meas: np.ndarray, groups: Sequence[np.ndarray],
+                n_seeds: int, rho_override: Optional[float] = None,
+                var_resolution: Optional[np.ndarray] = None) -> NoiseModel:
+    """The noise model from the stated uncertainty, the seed groups (K × n per θ) and, when
+    estimated, the resolution discrepancy (σ_res² per row)."""
+    var_seed = seed_variance(layout, groups)
+    var_res = np.zeros(layout.n) if var_resolution is None else np.asarray(var_resolution, float)
     sigma = np.sqrt(sigma_meas**2 + var_seed * (1 / specimens_per_row(layout) + 1 / max(1, n_seeds))
-                    + floors(layout, y_meas) ** 2)
+                    + var_res + floors(layout, y_meas) ** 2)
     weight = 1.0 / sigma
     rho: dict[tuple[int, str], float] = {}
     n_eff: dict[tuple[int, str], float] = {}
@@ -254,7 +288,8 @@ def build_noise(layout: Layout, y_meas: np.ndarray, sigma_meas: np.ndarray, grou
             n_eff[(b, kind)] = effective_size(int(m.sum()), rho[(b, kind)])
             weight[m] *= np.sqrt(n_eff[(b, kind)] / m.sum())
     n_features = int(layout.mask(kind="feature").sum())
-    return NoiseModel(sigma, sigma_meas, np.sqrt(var_seed), n_seeds, weight, rho, n_eff, n_features)
+    return NoiseModel(sigma, sigma_meas, np.sqrt(var_seed), n_seeds, weight, rho, n_eff, n_features,
+                      None if var_resolution is None else np.sqrt(var_res))
 
 
 def correlated_noise(eps_a: np.ndarray, sigma: float | np.ndarray, length: float,

@@ -91,7 +91,8 @@ def gap_numbers(d: Diagnosis) -> dict[str, Any]:
     out["q_gap_shrink_vs_given"] = 1 - q["final"]["all"] / q["start"]["all"] if q["start"]["all"] > 0 else 0.0
     # the part of the q gap that noise alone leaves: a model without bias still misses the measured
     # curve by the RMS of σ (the measured sample's own packing, over its specimens, the model's K-seed mean, the stated
-    # uncertainty); the excess over it is what a missing effect can explain
+    # uncertainty, the resolution discrepancy of the model's sample size); the excess over it is what a missing
+    # effect can explain
     rows = d.layout.mask(kind="q")
     noise_rms = float(np.sqrt(np.mean(d.noise_of_gaps.sigma[rows] ** 2))) if rows.any() else float("nan")
     out["rms_q_noise"] = noise_rms
@@ -220,7 +221,8 @@ def write_report(d: Diagnosis, out: Path) -> dict[str, Any]:
         "runs": d.runs, "figures": figures,
         "noise": {"n_eff_total": d.n_eff, "n_features": d.noise.n_features, "n_seeds": d.noise.n_seeds,
                   "rho": {f"{d.layout.blocks[b].label}/{k}": v for (b, k), v in d.noise.rho.items()},
-                  "n_eff": {f"{d.layout.blocks[b].label}/{k}": v for (b, k), v in d.noise.n_eff.items()}},
+                  "n_eff": {f"{d.layout.blocks[b].label}/{k}": v for (b, k), v in d.noise.n_eff.items()},
+                  "resolution": d.runs.get("resolution")},
         "library": [effect_dict(e) for e in LIBRARY.values()],
     }
     (out / "diagnosis.json").write_text(json.dumps(json_safe(record), indent=2, ensure_ascii=False, default=str) + "\n")

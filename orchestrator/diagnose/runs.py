@@ -155,13 +155,14 @@ class Evaluator:
         return parse_spec(data, f"diagnose point {theta} ({Condition.of(test).describe()}, seed {seed})")
 
     # ------------------------------------------------------------------ running
-    def evaluate(self, thetas: Sequence[Theta], label: str = "batch",
-                 seeds: Optional[Sequence[int]] = None) -> list[Prediction]:
+    def evaluate(self, thetas: Sequence[Theta], label: str = "batch", seeds: Optional[Sequence[int]] = None,
+                 tests: Optional[Sequence[Condition]] = None) -> list[Prediction]:
         """Run every point (one parallel series for all missing runs) and read their curves
-        (``seeds`` overrides the evaluator's packing seeds)."""
+        (``seeds`` and ``tests`` override the evaluator's packing seeds and tests)."""
         start = time.perf_counter()
         seeds = list(seeds) if seeds is not None else self.seeds
-        plan: list[list[list[Spec]]] = [[[self.spec(t, c, k) for k in seeds] for c in self.tests] for t in thetas]
+        tests = list(tests) if tests is not None else self.tests
+        plan: list[list[list[Spec]]] = [[[self.spec(t, c, k) for k in seeds] for c in tests] for t in thetas]
         todo: dict[str, Spec] = {}
         for per_point in plan:
             for per_block in per_point:
@@ -214,6 +215,12 @@ class Evaluator:
             if effect.kind == "transform" and name in theta:
                 curve = effect.apply_curve(curve, theta[name], spec if spec is not None else self.base)
         return curve
+
+
+def scaled_tests(base: Spec, tests: Sequence[Condition], scale: float) -> list[Condition]:
+    """The tests with the sample's height and diameter (stated, or the base spec's) times ``scale``."""
+    return [Condition(t.sigma3, float(f"{(t.height or base.sample.height) * scale:.9g}"),
+                      float(f"{(t.diameter or base.sample.diameter) * scale:.9g}")) for t in tests]
 
 
 def check_runnable(evaluator: Evaluator, theta: Theta) -> None:

@@ -34,11 +34,12 @@ from ..measured import MeasuredData, read_measured, require_sigma3
 from ..spec import Spec
 from .effects import LIBRARY, Effect, default_candidates
 from .fit import FitResult, LocalModel, Problem, gauss_newton_many, solve_step, weighted_chi2
-from .noise import NoiseModel, build_noise, delta_chi2_noise_var, measurement_sigma, paired_correlation
+from .noise import (NoiseModel, build_noise, delta_chi2_noise_var, measurement_sigma, paired_correlation,
+                    resolution_variance, seed_variance)
 from .observation import Layout, build_layout, measured_curve
 from .parameters import Parameter, base_parameters
 from .ranking import Score, rank, similar_pairs
-from .runs import Condition, Evaluator, Prediction, Theta
+from .runs import Condition, Evaluator, Prediction, Theta, scaled_tests
 from .selection import BIC_THRESHOLD, FIT_LIMIT, NOISE_SIGMAS, Decision, bic, decide, fit_limit, loo_chi2
 
 FD_STEP_LOG = {"friction": 0.4, "stiffness": 0.7}
@@ -48,6 +49,7 @@ NULL_TOLERANCE = 0.02  # fitted within 2 % of the prior range of the null value:
 AMBIGUOUS_BIC = 2.0  # two accepted effects closer in BIC than this plus 1 sd of DEM noise: not told apart
 TIMEOUT_FACTOR = 20.0  # later runs may take this many times the slowest run of the first batch
 MIN_TIMEOUT = 60.0
+RESOLUTION_SCALE = 1.26  # the base is also run with its sample this much larger (twice the grains): σ_res
 MIN_GRAINS_ACROSS = 3  # a stated sample height or diameter must hold at least this many of the largest grains
 
 
@@ -71,6 +73,7 @@ class Options:
     workers: Optional[int] = None
     dask: Optional[str] = None
     timeout: float = 3600.0
+    resolution_scale: float = RESOLUTION_SCALE  # 0: no resolution discrepancy in the noise
 
 
 @dataclass
@@ -171,6 +174,7 @@ class _Context:
         self.layout: Optional[Layout] = None
         self.y_meas: Optional[np.ndarray] = None
         self.cache: dict[tuple, Prediction] = {}
+        self.var_resolution: Optional[np.ndarray] = None  # σ_res² per row (None: not estimated)
 
     def theta(self, names: Sequence[str], x: np.ndarray, fixed: Optional[Theta] = None) -> Theta:
         out = dict(fixed or {})
@@ -253,6 +257,9 @@ def diagnose(base: Spec, measured_paths: Sequence[str | Path], runs_root: Path,
     if options.seeds < 1:
         raise SpecError([f"ctt diagnose: --seeds = {options.seeds}: allowed: 1 or more (2 or more to measure "
                          f"the DEM scatter)"])
+    if options.resolution_scale and not 1.05 <= options.resolution_scale <= 2.0:
+        raise SpecError([f"ctt diagnose: --resolution-scale = {options.resolution_scale:g}: allowed: 0 (off) or "
+                         f"1.05 to 2"])
     candidates, skipped = select_candidates(base, options)
     ctx = _Context(base, measured, Path(runs_root), options, candidates)
     names = [p.name for p in ctx.base_params]
@@ -263,7 +270,7 @@ def diagnose(base: Spec, measured_paths: Sequence[str | Path], runs_root: Path,
     # every spec of the first batch and of the probes is validated before any solver starts
     for t in [ctx.theta(names, x_start)] + [
             {**ctx.start, e.parameter.name: e.probe} for e in candidates if e.kind == "spec"]:
-        for c in ctx.evaluator.tests:
+        for c in ctx.evaluator.tests + _resolution_tests(ctx):
             for k in ctx.evaluator.seeds:
                 ctx.evaluator.spec(t, c, k)
 
@@ -280,7 +287,8 @@ def diagnose(base: Spec, measured_paths: Sequence[str | Path], runs_root: Path,
     ctx.y_meas = y_meas = layout.vector([measured_curve(m) for m in measured])
     groups = [seeds for p in first if p.ok and (seeds := _vectors(layout, p)[1]) is not None]
     sigma_meas = measurement_sigma(layout, measured)
-    noise = build_noise(layout, y_meas, sigma_meas, groups, options.seeds)
+    resolution = _resolution(ctx, fd_thetas[0], first[0], groups)
+    noise = build_noise(layout, y_meas, sigma_meas, groups, options.seeds, var_resolution=ctx.var_resolution)
     w = noise.weight
     ctx.weight = w  # type: ignore[attr-defined]
     kept: dict[tuple, Prediction] = {}
@@ -499,7 +507,7 @@ def diagnose(base: Spec, measured_paths: Sequence[str | Path], runs_root: Path,
             "solver_wall_seconds": stats.wall_seconds, "wall_seconds": time.perf_counter() - t_start,
             "seeds": ctx.evaluator.seeds, "confirm_seeds": [base.seed + options.seeds + i for i in range(k_model - options.seeds)],
             "gap_seeds": k_gaps,
-            "sigma3": ctx.evaluator.sigma3, "workers": options.workers}
+            "sigma3": ctx.evaluator.sigma3, "workers": options.workers, "resolution": resolution}
     if any(c.height is not None or c.diameter is not None for c in ctx.evaluator.tests):
         runs["height"] = [c.height for c in ctx.evaluator.tests]
         runs["diameter"] = [c.diameter for c in ctx.evaluator.tests]
@@ -508,6 +516,34 @@ def diagnose(base: Spec, measured_paths: Sequence[str | Path], runs_root: Path,
                      skipped, [n for n in (pair["effects"] if pair and pair["accepted"] else accepted[:1])]
                      if verdict == "effect" else [], verdict, message, confidence, indistinct, runs, final_se,
                      {k: v for k, v in pair.items() if k != "fit"} if pair else None, gap_noise)
+
+
+def _resolution_tests(ctx: "_Context") -> list[Condition]:
+    """The tests of the resolution runs: the sample scaled up (none when the option is off)."""
+    scale = ctx.options.resolution_scale
+    return scaled_tests(ctx.base, ctx.evaluator.tests, scale) if scale else []
+
+
+def _resolution(ctx: "_Context", theta: Theta, at_size: Prediction, groups: list[np.ndarray]) -> Optional[dict]:
+    """Run ``theta`` on the scaled-up sample with the same seeds and set ``ctx.var_resolution``
+    (σ_res², :func:`.noise.resolution_variance`); returns what the report states about it."""
+    tests = _resolution_tests(ctx)
+    if not tests:
+        return None
+    layout = ctx.layout
+    large = ctx.evaluator.evaluate([theta], "resolution", tests=tests)[0]
+    small_seeds, large_seeds = _vectors(layout, at_size)[1], _vectors(layout, large)[1]  # type: ignore[arg-type]
+    if small_seeds is None or large_seeds is None:
+        return {"scale": ctx.options.resolution_scale, "estimated": False,
+                "why": f"the scaled-up runs failed: {', '.join(large.failed[:3])}"}
+    ratio = ctx.options.resolution_scale ** 3
+    var_res = resolution_variance(layout, small_seeds, large_seeds,  # type: ignore[arg-type]
+                                  seed_variance(layout, groups), ratio)
+    ctx.var_resolution = var_res
+    q_rows = layout.mask(kind="q")  # type: ignore[union-attr]
+    return {"scale": ctx.options.resolution_scale, "grain_ratio": ratio, "estimated": True,
+            "seeds": len(large_seeds), "run_dirs": [d for block in large.run_dirs for d in block],
+            "rms_q_sigma_res": float(np.sqrt(np.mean(var_res[q_rows]))) if q_rows.any() else None}
 
 
 def _gap_means(ctx: "_Context", theta_base: Theta, theta_final: Theta, kept: dict[tuple, Prediction],
@@ -533,7 +569,8 @@ def _gap_means(ctx: "_Context", theta_base: Theta, theta_final: Theta, kept: dic
         if y is not None:
             out[key] = y
     k = min(len(c) for c in preds[0].curves)
-    return preds[0], preds[1], out, build_noise(layout, y_meas, sigma_meas, groups, k)
+    return preds[0], preds[1], out, build_noise(layout, y_meas, sigma_meas, groups, k,
+                                                var_resolution=ctx.var_resolution)
 
 
 def _confirm(ctx: "_Context", thetas: list[Theta], fits: list[FitResult], new_seeds: list[int],
@@ -543,7 +580,7 @@ def _confirm(ctx: "_Context", thetas: list[Theta], fits: list[FitResult], new_se
     and the noise model for means over ``n_seeds`` seeds."""
     layout, y_meas = ctx.layout, ctx.y_meas  # type: ignore[attr-defined]
     fresh = ctx.evaluator.evaluate(thetas, "confirm", new_seeds)
-    noise = build_noise(layout, y_meas, sigma_meas, groups, n_seeds)
+    noise = build_noise(layout, y_meas, sigma_meas, groups, n_seeds, var_resolution=ctx.var_resolution)
     w = noise.weight
     ctx.weight = w  # type: ignore[attr-defined]
     confirmed = []
