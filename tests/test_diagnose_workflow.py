@@ -17,6 +17,7 @@ from orchestrator.diagnose.observation import Curve
 from orchestrator.diagnose.report import write_report
 from orchestrator.diagnose.runs import Evaluator, Prediction
 from orchestrator.diagnose.synth import write_measured
+from orchestrator.errors import SpecError
 from orchestrator.spec import Spec
 from orchestrator.specio import load_spec, spec_hash
 
@@ -46,15 +47,15 @@ def analytic_curve(spec: Spec, noise: float = 1.0) -> Curve:
 class AnalyticEvaluator(Evaluator):
     """The Evaluator with the solver replaced by :func:`analytic_curve` (no run directories)."""
 
-    def evaluate(self, thetas, label="batch", seeds=None):
+    def evaluate(self, thetas, label="batch", seeds=None, tests=None):
         seeds = list(seeds) if seeds is not None else self.seeds
         out = []
         for theta in thetas:
             curves = []
-            for s3 in self.sigma3:
+            for test in tests if tests is not None else self.tests:
                 block = []
                 for k in seeds:
-                    curve = analytic_curve(self.spec(theta, s3, k))
+                    curve = analytic_curve(self.spec(theta, test, k))
                     for effect in self.effects.values():
                         name = effect.parameter.name
                         if effect.kind == "transform" and name in theta:
@@ -204,3 +205,50 @@ def test_an_explanation_within_the_priors_is_preferred_to_one_on_a_bound():
         "size_dispersion", "rolling_resistance", "membrane_restraint"]
     assert workflow.prefer_within_priors(list(chi2), chi2, {}) == [
         "membrane_restraint", "size_dispersion", "rolling_resistance"]
+
+
+def _size_bias(spec: Spec, d_ref: float) -> np.ndarray:
+    """A bias that shrinks with the sample: a small sample's early hump (no model parameter makes it)."""
+    return 0.4 * spec.stages.isotropic.sigma3 * (d_ref / spec.sample.diameter) ** 3 * np.sin(np.pi * EPS / EPS[-1])
+
+
+class SizedEvaluator(AnalyticEvaluator):
+    """The analytic model with a response that depends on the sample's size."""
+
+    def evaluate(self, thetas, label="batch", seeds=None, tests=None):
+        out = super().evaluate(thetas, label, seeds, tests)
+        for pred in out:
+            for block, test in zip(pred.curves, tests if tests is not None else self.tests):
+                spec = self.spec(pred.theta, test, self.seeds[0])
+                for i, c in enumerate(block):
+                    block[i] = Curve(c.eps_a, c.q + _size_bias(spec, self.base.sample.diameter), c.eps_v)
+        return out
+
+
+def test_the_resolution_discrepancy_keeps_a_size_bias_from_counting_as_missing_physics(tmp_path, monkeypatch):
+    """Measured on a sample of twice the grains, with no effect hidden, a model whose response
+    depends on its sample size misses the data by its size bias: with the resolution term (the
+    model rerun 1.26 times larger) no effect is needed; without it the bias reads as a gap."""
+    monkeypatch.setattr(workflow, "Evaluator", SizedEvaluator)
+    monkeypatch.setattr(workflow, "_slowest", lambda predictions: 1.0)
+    base = load_spec(SMOKE)
+    files = []
+    for s3 in (60e3, 100e3, 140e3):
+        truth = base.model_copy(update={"seed": 999, "sample": base.sample.model_copy(
+            update={"diameter": base.sample.diameter * 1.26, "height": base.sample.height * 1.26}),
+            "stages": base.stages.model_copy(update={"isotropic": base.stages.isotropic.model_copy(
+                update={"sigma3": s3})})})
+        curve = analytic_curve(truth, noise=0.7)
+        curve = Curve(curve.eps_a, curve.q + _size_bias(truth, base.sample.diameter), curve.eps_v)
+        path = tmp_path / f"m{int(s3 / 1e3)}.csv"
+        write_measured(path, curve, s3, 0.005 * s3, 1e-4, "analytic truth, twice the grains")
+        files.append(str(path))
+    plain = workflow.diagnose(base, files, tmp_path / "runs_a", workflow.Options(resolution_scale=0))
+    assert plain.verdict != "none_needed" and plain.runs["resolution"] is None
+    aware = workflow.diagnose(base, files, tmp_path / "runs_b")
+    assert aware.verdict == "none_needed", aware.message
+    assert aware.runs["resolution"]["estimated"] and aware.noise.sigma_res is not None
+    q_rows = aware.layout.mask(kind="q")
+    assert float(np.max(aware.noise.sigma_res[q_rows])) > 0.03 * 60e3  # the bias is seen
+    with pytest.raises(SpecError, match="--resolution-scale = 3: allowed: 0 \\(off\\) or 1.05 to 2"):
+        workflow.diagnose(base, files, tmp_path / "runs_c", workflow.Options(resolution_scale=3))
