@@ -207,6 +207,14 @@ def test_an_explanation_within_the_priors_is_preferred_to_one_on_a_bound():
         "membrane_restraint", "size_dispersion", "rolling_resistance"]
 
 
+def test_a_runner_up_on_a_prior_bound_is_no_rival_to_a_fit_within_the_priors():
+    """Only a runner-up whose fit stays within its priors, or a first that needs a bound too, can
+    make the verdict ambiguous."""
+    bound = ["friction ends on the upper bound of its prior (1)"]
+    assert not workflow.is_rival([], bound)
+    assert workflow.is_rival([], []) and workflow.is_rival(bound, bound) and workflow.is_rival(bound, [])
+
+
 def _size_bias(spec: Spec, d_ref: float) -> np.ndarray:
     """A bias that shrinks with the sample: a small sample's early hump (no model parameter makes it)."""
     return 0.4 * spec.stages.isotropic.sigma3 * (d_ref / spec.sample.diameter) ** 3 * np.sin(np.pi * EPS / EPS[-1])

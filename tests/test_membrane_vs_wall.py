@@ -25,15 +25,22 @@ ENGINES = [pytest.param(e, marks=[m, pytest.mark.solver]) for e, m in ENGINE_MAR
 
 @pytest.mark.parametrize("engine", ENGINES)
 def test_membrane_and_lame_wall_agree_on_initial_modulus_and_peak_q(engine, tmp_path):
-    from orchestrator.api import run_loaded
+    from pathlib import Path
+
+    from orchestrator.series import Member, Series, run_series
 
     wall = load_spec(ROOT / "configs" / "smoke.yaml")
-    ratios: dict[str, list[float]] = {"youngs_modulus_initial": [], "peak_q": []}
-    for seed in SEEDS:
+    series = Series("membrane-vs-wall", "issue 4: membrane against Lame wall", {}, "product")
+    for seed in SEEDS:  # the ten runs in parallel (two workers)
         spec = rebuild(load_spec(ROOT / "configs" / "smoke_membrane.yaml"), {"engine": engine, "seed": seed})
-        summaries = [json.loads((run_loaded(member, tmp_path, quiet=True).path / "summary.json").read_text())
-                     for member in membrane_and_wall(spec, wall)]
+        for member in membrane_and_wall(spec, wall):
+            series.members.append(Member(len(series.members) + 1, {"seed": seed}, member))
+    record = json.loads((run_series(series, tmp_path, workers=2, quiet=True) / "series.json").read_text())
+    assert all(m["state"] == "finished" for m in record["members"]), record["members"]
+    summaries = [json.loads((Path(m["run_dir"]) / "summary.json").read_text()) for m in record["members"]]
+    ratios: dict[str, list[float]] = {"youngs_modulus_initial": [], "peak_q": []}
+    for membrane, lame in zip(summaries[::2], summaries[1::2]):
         for key in ratios:
-            ratios[key].append(summaries[0][key] / summaries[1][key])
+            ratios[key].append(membrane[key] / lame[key])
     for key, values in ratios.items():
         assert statistics.mean(values) == pytest.approx(1.0, abs=TOLERANCE), (key, values)

@@ -429,10 +429,17 @@ def diagnose(base: Spec, measured_paths: Sequence[str | Path], runs_root: Path,
 
     # ---- look-alikes among the accepted, and the best pair
     # look-alike signatures (|cos| ≥ 0.9) are reported; accepted effects count as indistinguishable
-    # when their refits end closer in BIC than 2 plus one sd of the DEM noise
+    # when their refits end closer in BIC than 2 plus one sd of the DEM noise. A runner-up whose
+    # fit needs a prior bound is no rival to a first that fits within its priors (measured on the CI
+    # case, hidden rolling resistance μr 0.15 with the resolution term: membrane restraint at 2000 N/m
+    # with friction 1.0, both on their bounds, ended 10 in BIC below rolling resistance, μ 0.63 and
+    # μr 0.11, inside the 2 + 1 sd margin)
     cosines = {frozenset((a, b)): cos for a, b, cos in similar}
     indistinct: list[tuple[str, str, float]] = []
-    if len(accepted) >= 2:
+    if len(accepted) >= 2 and not is_rival(by_name[accepted[0]].bound_notes, by_name[accepted[1]].bound_notes):
+        by_name[accepted[1]].reasons.append(f"no rival to {by_name[accepted[0]].effect.title}: only its fit needs "
+                                            f"a prior bound")
+    elif len(accepted) >= 2:
         a, b = accepted[0], accepted[1]
         bic_a = bic(by_name[a].fit.chi2, len(names) + 1, noise.n_eff_total)  # type: ignore[union-attr]
         bic_b = bic(by_name[b].fit.chi2, len(names) + 1, noise.n_eff_total)  # type: ignore[union-attr]
@@ -637,6 +644,12 @@ def prefer_within_priors(accepted: Sequence[str], chi2: dict[str, float], pinned
     that fits within the priors (measured: hidden rolling resistance was "explained" better by
     membrane restraint, but only with friction at its bound of 1 and E_m t_m at 2000 N/m)."""
     return sorted(accepted, key=lambda n: (pinned.get(n, False), chi2[n]))
+
+
+def is_rival(first_bounds: Sequence[str], second_bounds: Sequence[str]) -> bool:
+    """Whether the runner-up can make the first accepted effect ambiguous: not when only the
+    runner-up's fit ends on a prior bound."""
+    return not (second_bounds and not first_bounds)
 
 
 def bound_notes(names: Sequence[str], x: np.ndarray, lo: np.ndarray, hi: np.ndarray,
