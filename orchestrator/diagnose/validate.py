@@ -36,7 +36,10 @@ STRENGTHS = {
     "platen_friction": (0.3, 0.5),
     "stiffness_ratio": (2.0, 3.5),
     "size_dispersion": (0.15, 0.35),
-    "membrane_restraint": (600.0, 1500.0),  # inside the prior (0-2000 N/m): a truth on the bound would be pinned
+    # inside the prior (0-2000 N/m): a truth on the bound would be pinned. The strong value was 1500
+    # until the resolution term raised the noise floor of the q gap to about 11 kPa RMS: 1500 opened
+    # 19.1 kPa, and the extended model, within the noise (χ²/n_eff 0.84), ended at 9.6 (49.7 % shrink)
+    "membrane_restraint": (600.0, 1800.0),
     "apparatus_compliance": (3e-8, 8e-8),
 }
 
