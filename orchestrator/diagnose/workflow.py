@@ -423,23 +423,20 @@ def diagnose(base: Spec, measured_paths: Sequence[str | Path], runs_root: Path,
     accepted = prefer_within_priors(accepted, {n: by_name[n].fit.chi2 for n in accepted},  # type: ignore[union-attr]
                                     {n: bool(by_name[n].bound_notes) for n in accepted})
     for n in accepted[1:]:
-        if by_name[n].bound_notes and not by_name[accepted[0]].bound_notes:
-            by_name[n].reasons.append(f"not preferred: its fit needs a prior bound, {by_name[accepted[0]].effect.title} "
-                                      f"fits within its priors")
+        if not is_rival(by_name[accepted[0]].bound_notes, by_name[n].bound_notes):
+            by_name[n].reasons.append(f"not preferred and no rival: its fit needs a prior bound, "
+                                      f"{by_name[accepted[0]].effect.title} fits within its priors")
 
     # ---- look-alikes among the accepted, and the best pair
     # look-alike signatures (|cos| ≥ 0.9) are reported; accepted effects count as indistinguishable
     # when their refits end closer in BIC than 2 plus one sd of the DEM noise. A runner-up whose
     # fit needs a prior bound is no rival to a first that fits within its priors (measured on the CI
     # case, hidden rolling resistance μr 0.15 with the resolution term: membrane restraint at 2000 N/m
-    # with friction 1.0, both on their bounds, ended 10 in BIC below rolling resistance, μ 0.63 and
+    # with friction 1.0, both on their bounds, ended 10 in BIC below rolling resistance, μ 0.28 and
     # μr 0.11, inside the 2 + 1 sd margin)
     cosines = {frozenset((a, b)): cos for a, b, cos in similar}
     indistinct: list[tuple[str, str, float]] = []
-    if len(accepted) >= 2 and not is_rival(by_name[accepted[0]].bound_notes, by_name[accepted[1]].bound_notes):
-        by_name[accepted[1]].reasons.append(f"no rival to {by_name[accepted[0]].effect.title}: only its fit needs "
-                                            f"a prior bound")
-    elif len(accepted) >= 2:
+    if len(accepted) >= 2 and is_rival(by_name[accepted[0]].bound_notes, by_name[accepted[1]].bound_notes):
         a, b = accepted[0], accepted[1]
         bic_a = bic(by_name[a].fit.chi2, len(names) + 1, noise.n_eff_total)  # type: ignore[union-attr]
         bic_b = bic(by_name[b].fit.chi2, len(names) + 1, noise.n_eff_total)  # type: ignore[union-attr]
