@@ -122,3 +122,16 @@ def summarize(table: pd.DataFrame) -> dict[str, Any]:
         "sigma_r_mean": float(every["sigma_r"].mean()),
         "initial_fit_points": int(len(window)),
     }
+
+
+def completion(table: pd.DataFrame, target_axial_strain: float, shear_done: bool) -> dict[str, Any]:
+    """Whether the shear reached its target axial strain, and how far it got.
+
+    ``shear_done``: the solver printed that its shear stage ran all its steps (``CTT_DONE``), the
+    only sure sign: the last output row may lie up to one output interval before the end.
+    ``eps_a_reached`` is the largest εa of the table's shear rows.
+    """
+    every = shear_rows(table)
+    reached = float(every["eps_a"].max()) if len(every) else float("nan")
+    return {"target_axial_strain": float(target_axial_strain), "eps_a_reached": reached,
+            "reached_target_strain": bool(shear_done)}

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
+import os
 import sys
 import time
 from dataclasses import dataclass
@@ -10,15 +12,17 @@ from pathlib import Path
 from typing import Callable, Optional
 
 import pandas as pd
+import yaml
 
 from . import analysis, plots
 from .engines import liggghts, yade
 from .engines.common import prepare
-from .errors import CttError, SpecError
+from .errors import CttError, ParseError, SpecError, WriteFailed
 from .packing import PackingError
 from .parsing.liggghts import parse_run
 from .rundir import RunDir, run_dir_for
-from .runner import (SolverCommand, execute, liggghts_command, solver_version, tail_last_line, version_from_output,
+from .runlock import recover_interrupted, run_lock
+from .runner import (SolverCommand, check_stop, describe_failure, execute, liggghts_command, solver_version, version_from_output,
                      yade_command)
 from .jsondata import json_safe
 from .membrane_setup import membrane_setup
@@ -81,47 +85,63 @@ def result_warnings(summary: dict) -> list[str]:
 
 
 def finish(run: RunDir) -> tuple[pd.DataFrame, dict]:
-    """Parse a run directory and write results.csv, summary.json and plot.png."""
+    """Parse a run directory and write results.csv, summary.json and plot.png.
+
+    Raises ParseError (and writes nothing) when the run has no shear rows to summarize, so a
+    good summary is never replaced by an error record.
+    """
     table = parse_run(run.path)
-    table.to_csv(run.path / "results.csv", index=False)
     summary = analysis.summarize(table)
-    (run.path / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-    plots.save_test_plot(table, run.path / "plot.png", run.path.name)
+    if "error" in summary:
+        raise ParseError(f"{run.path}: {summary['error']}: the test did not reach the shear stage")
+    summary.update(analysis.completion(table, _target_strain(run), _shear_done(run)))
     from .parsing.membrane import has_membrane, membrane_profiles, membrane_summary, membrane_table
 
+    outputs: dict[str, str | bytes] = {"results.csv": table.to_csv(index=False)}
     if has_membrane(run.path):
         own = membrane_table(run.path, table)
-        own.to_csv(run.path / "membrane.csv", index=False)
-        membrane_profiles(run.path, table).to_csv(run.path / "membrane_profile.csv", index=False)
+        outputs["membrane.csv"] = own.to_csv(index=False)
+        outputs["membrane_profile.csv"] = membrane_profiles(run.path, table).to_csv(index=False)
         summary.update(membrane_summary(own, summary))
-        (run.path / "summary.json").write_text(json.dumps(json_safe(summary), indent=2) + "\n")
+    outputs["plot.png"] = plots.test_plot_png(table, run.path.name)
+    outputs["summary.json"] = json.dumps(json_safe(summary), indent=2) + "\n"
+    for name, data in outputs.items():
+        run.write_file(name, data)
     return table, summary
+
+
+def _target_strain(run: RunDir) -> float:
+    """The target axial strain, from the run's normalized spec.yaml."""
+    try:
+        return float(yaml.safe_load((run.path / "spec.yaml").read_text())["stages"]["shear"]["target_axial_strain"])
+    except (OSError, KeyError, TypeError, ValueError, yaml.YAMLError) as exc:
+        raise ParseError(f"{run.path / 'spec.yaml'}: unreadable ({exc}): not a ctt run directory?") from None
+
+
+def _shear_done(run: RunDir) -> bool:
+    """Whether the solver printed the end of its shear stage (both engines print ``CTT_DONE``)."""
+    try:
+        text = (run.path / "stdout.txt").read_text(errors="replace")
+    except OSError:
+        return False
+    return any(line.startswith("CTT_DONE") for line in text.splitlines())
+
+
+def _say(line: str) -> None:
+    """One line for the user on stderr (never fails: the terminal may be gone)."""
+    try:
+        print(line, file=sys.stderr, flush=True)
+    except (OSError, ValueError):
+        pass
 
 
 def _progress_callback(run: RunDir, target: float, quiet: bool) -> tuple[Optional[Callable[[], None]], Callable[[], None]]:
     if quiet:
         return None, lambda: None
-    from tqdm import tqdm
+    from .progress import ProgressBar
 
-    bar = tqdm(total=round(100 * target, 2), unit="% εa", desc=run.path.name, leave=True)
-    h0: list[float] = []
-
-    def poll() -> None:
-        if not h0:
-            text = (run.path / "stdout.txt").read_text(errors="replace") if (run.path / "stdout.txt").exists() else ""
-            marker = text.find("CTT_STAGE shear h0 ")
-            if marker < 0:
-                return
-            h0.append(float(text[marker:].split()[3]))
-        line = tail_last_line(run.path / "table_shear.txt")
-        if not line or line.startswith("step"):
-            return
-        parts = line.split()
-        eps = (h0[0] - (float(parts[1]) - float(parts[2]))) / h0[0]
-        bar.n = round(min(100 * target, 100 * eps), 2)
-        bar.refresh()
-
-    return poll, bar.close
+    bar = ProgressBar(run.path.name, target, run.path)
+    return bar.poll, bar.close
 
 
 def run_spec(spec_path: Path, runs_root: Path, *, engine: Optional[str] = None, force: bool = False,
@@ -135,38 +155,75 @@ def run_spec(spec_path: Path, runs_root: Path, *, engine: Optional[str] = None, 
 
 
 def run_loaded(spec: Spec, runs_root: Path, *, source: str = "<spec>", force: bool = False, quiet: bool = False,
-               np: int = 1, timeout: float = DEFAULT_TIMEOUT) -> RunDir:
-    """Render, run and analyse a validated spec (see :func:`run_spec`)."""
+               np: int = 1, timeout: float = DEFAULT_TIMEOUT, wait: bool = True) -> RunDir:
+    """Render, run and analyse a validated spec (see :func:`run_spec`).
+
+    The run directory is locked while ctt works in it: another ctt on the same spec waits for it
+    (or, with ``wait=False``, RunBusy). A directory that is not reused (failed, interrupted, made
+    by another ctt, or ``force``) is kept as ``<dir>.old-N`` and the test starts in a new one.
+    """
     rendered = render_spec(spec, source)
     command = solver_command(spec.engine, np)  # SolverNotFound before any directory exists
     run = run_dir_for(runs_root, spec.name, rendered.spec_hash)
-    if run.is_finished() and not force:
-        if run.inputs_match(rendered.files):
-            return run
-        # same spec, different inputs: this ctt renders it differently, so the old numbers are stale
-        old = run.set_aside()
-        print(f"ctt: {run.path.name} was made by another version of ctt; kept as {old.name}, running again",
-              file=sys.stderr)
-    run.write_inputs(rendered.files, spec_to_dict(spec))
-    run.write_status(state="running", engine=spec.engine, solver_version=None,
-                     spec_hash=rendered.spec_hash, np=np, created=time.time())
-    poll, close = _progress_callback(run, spec.stages.shear.target_axial_strain, quiet)
-    wall_start = time.perf_counter()
     try:
+        with run_lock(run, wait=wait, on_wait=_say, should_stop=check_stop):
+            return _run_locked(run, spec, rendered, command, force=force, quiet=quiet, np=np, timeout=timeout)
+    except OSError as exc:
+        raise WriteFailed(f"{describe_failure(exc)} (run directory kept: {run.path})") from None
+
+
+def _fresh_directory(run: RunDir, rendered: Rendered, force: bool) -> bool:
+    """Make ``run`` a new empty directory, setting aside what was there; False: reuse the finished run."""
+    recover_interrupted(run)  # a run left 'running' by a dead ctt: failed (interrupted), set aside below
+    if not os.path.lexists(run.path):
+        run.create()
+        return True
+    status = run.read_status()
+    finished = status.get("state") == "finished" and run.path.is_dir() and not run.path.is_symlink()
+    if finished and not force and run.inputs_match(rendered.files):
+        return False
+    if finished:
+        why = "--force" if force else "made by another version of ctt, so its numbers are stale"
+    else:
+        why = f"{status.get('state') or 'no status'}: {status.get('reason') or 'unknown reason'}"
+    old = run.set_aside()
+    _say(f"ctt: {run.path.name} ({why}) kept as {old.name}; running again")
+    run.create()
+    return True
+
+
+def _run_locked(run: RunDir, spec: Spec, rendered: Rendered, command: SolverCommand, *, force: bool, quiet: bool,
+                np: int, timeout: float) -> RunDir:
+    if not _fresh_directory(run, rendered, force):
+        return run
+    close: Callable[[], None] = lambda: None
+    try:
+        run.reserve_space()
+        run.write_inputs(rendered.files, spec_to_dict(spec))
+        run.write_status(state="running", engine=spec.engine, solver_version=None, spec_hash=rendered.spec_hash,
+                         np=np, created=time.time(), ctt_pid=os.getpid())
+        poll, close = _progress_callback(run, spec.stages.shear.target_axial_strain, quiet)
+        wall_start = time.perf_counter()
         solver_seconds = execute(run, command, timeout, on_poll=poll)
-    finally:
         close()
-    try:
-        _, summary = finish(run)
-    except CttError as exc:
-        run.write_status(state="failed", reason=f"parsing failed: {exc}")
+        try:
+            _, summary = finish(run)
+        except CttError as exc:
+            run.write_status(state="failed", reason=f"parsing failed: {exc}")
+            raise
+        stdout = (run.path / "stdout.txt").read_text(errors="replace")
+        # the version the solver printed as it started (asking it again would cost a second launch)
+        version = version_from_output(spec.engine, stdout) or solver_version(spec.engine)
+        warnings = [line.strip() for line in stdout.splitlines() if line.startswith(("CTT_WARNING", "WARNING"))]
+        warnings += result_warnings(summary)
+        run.write_status(state="finished", reason=None, solver_version=version, solver_seconds=solver_seconds,
+                         warnings=warnings, total_seconds=time.perf_counter() - wall_start)
+        return run
+    except BaseException as exc:
+        close()
+        if run.state() == "running":  # the solver's own failures are recorded by execute
+            with contextlib.suppress(OSError):
+                run.write_status(state="failed", reason=describe_failure(exc))
         raise
-    stdout = (run.path / "stdout.txt").read_text(errors="replace")
-    # the version the solver printed as it started (asking it again would cost a second launch)
-    version = version_from_output(spec.engine, stdout) or solver_version(spec.engine)
-    run.write_status(solver_version=version)
-    warnings = [line.strip() for line in stdout.splitlines() if line.startswith(("CTT_WARNING", "WARNING"))]
-    warnings += result_warnings(summary)
-    run.write_status(state="finished", reason=None, solver_seconds=solver_seconds, warnings=warnings,
-                     total_seconds=time.perf_counter() - wall_start)
-    return run
+    finally:
+        run.release_reserve()

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import sys
 from pathlib import Path
@@ -54,9 +55,32 @@ def _cmd_run(args: argparse.Namespace) -> int:
 def _cmd_summarize(args: argparse.Namespace) -> int:
     from .api import finish
     from .rundir import RunDir
+    from .runlock import RunBusy, recover_interrupted, run_lock
 
-    _, summary = finish(RunDir(Path(args.run_dir)))
+    run = RunDir(Path(args.run_dir))
+    if not run.path.is_dir():
+        raise CttError(f"{run.path}: no such run directory")
+    try:
+        with run_lock(run, wait=False):
+            interrupted = recover_interrupted(run)
+    except RunBusy:
+        interrupted, running = None, True
+    else:
+        running = False
+    if interrupted:
+        print(f"ctt: {run.path}: {interrupted}", file=sys.stderr)
+    _, summary = finish(run)
     print(json.dumps(summary, indent=2))
+    status = run.read_status()
+    state = status.get("state") or "unknown"
+    if status.get("reason"):
+        state += f" ({status['reason']})"
+    if running:
+        state = "running (another ctt is running it: a partial summary)"
+    print(f"state: {state}", file=sys.stderr)
+    if not summary.get("reached_target_strain", True):
+        print(f"ctt: {run.path}: the test did not reach its target strain: it ended at εa = "
+              f"{100 * summary['eps_a_reached']:.2f} % of {100 * summary['target_axial_strain']:.2f} %", file=sys.stderr)
     return 0
 
 
@@ -278,11 +302,16 @@ def main(argv: list[str] | None = None) -> int:
     except CttError as exc:
         print(f"ctt: error: {exc}", file=sys.stderr)
         return exc.exit_code
+    except OSError as exc:  # a write outside a run (a report, a series record): one line, no traceback
+        where = f": {exc.filename}" if exc.filename else ""
+        print(f"ctt: error: {exc.strerror or exc}{where}", file=sys.stderr)
+        return 7
     except KeyboardInterrupt as stop:  # the running solver was stopped and its status says why
         terminated = isinstance(stop, Terminated)
-        print(f"ctt: {'terminated' if terminated else 'interrupted'}; the run directory keeps its files "
-              "and status", file=sys.stderr)
-        return 143 if terminated else 130
+        with contextlib.suppress(OSError, ValueError):  # after SIGHUP the terminal may be gone
+            print(f"ctt: {'terminated' if terminated else 'interrupted'}; the run directory keeps its files "
+                  "and status", file=sys.stderr)
+        return stop.exit_code if isinstance(stop, Terminated) else 130
 
 
 if __name__ == "__main__":

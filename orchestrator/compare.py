@@ -182,6 +182,7 @@ def metric_rows(runs: Sequence[RunData]) -> list[dict[str, Any]]:
     reference = runs[0].summary
     keys = list(METRICS) + [k for r in runs for k in r.summary if k not in METRICS]
     keys = list(dict.fromkeys(k for k in keys if any(k in r.summary for r in runs)))
+    keys = [k for k in keys if not any(isinstance(r.summary.get(k), bool) for r in runs)]  # flags are not metrics
     rows = []
     for key in keys:
         ref = _as_float(reference.get(key))

@@ -41,3 +41,9 @@ class ParseError(CttError):
     """A solver output file could not be read."""
 
     exit_code = 5
+
+
+class WriteFailed(CttError):
+    """ctt could not write a file of a run (a full disk, a read-only place): the run is failed."""
+
+    exit_code = 7

@@ -96,14 +96,23 @@ def plot_volumetric(table: pd.DataFrame, ax: Optional[Axes] = None, label: str =
     return ax
 
 
-def save_test_plot(table: pd.DataFrame, path: Path, title: str) -> Path:
-    """The two standard panels in one PNG."""
+def test_plot_png(table: pd.DataFrame, title: str) -> bytes:
+    """The two standard panels as PNG bytes (the caller writes them where it wants)."""
+    import io
+
+    buffer = io.BytesIO()
+    save_test_plot(table, buffer, title)
+    return buffer.getvalue()
+
+
+def save_test_plot(table: pd.DataFrame, path, title: str):
+    """The two standard panels in one PNG (``path``: a file name or a binary file object)."""
     plt = pyplot()
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(6, 7), sharex=True)
     plot_stress_strain(table, top)
     plot_volumetric(table, bottom)
     fig.suptitle(title)
     fig.subplots_adjust(**_MARGINS)
-    fig.savefig(path, dpi=130, pil_kwargs={"compress_level": 1})  # fast zlib level: 3x faster encode
+    fig.savefig(path, dpi=130, format="png", pil_kwargs={"compress_level": 1})  # fast zlib level: 3x faster encode
     plt.close(fig)
     return path

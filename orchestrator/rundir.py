@@ -2,20 +2,60 @@
 
 ``runs/<name>-<hash8>/`` holds spec.yaml (normalized), the rendered inputs, the solver's
 stdout/stderr/log and ``status.json`` with state running/finished/failed and why.
+
+Every file ctt writes into a run directory goes through :meth:`RunDir.write_file`: written
+to a fresh temporary file (never through a symlink) and renamed over the target, so a reader
+sees the old file or the new one, and a failed write leaves neither a half file nor a
+temporary one. A small reserve file is kept while a run is live; when the disk fills up it is
+given back, so that the status can still say ``failed`` and why.
 """
 
 from __future__ import annotations
 
+import errno
 import json
 import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Union
 
 import yaml
 
 STATUS = "status.json"
+RESERVE = ".reserve"
+RESERVE_BYTES = 256 * 1024  # room for the last status writes of a run on a full disk
+_TEXT_FLAGS = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_CLOEXEC", 0)
+
+
+def _now() -> str:
+    return time.strftime("%Y-%m-%dT%H:%M:%S%z")
+
+
+def write_file_atomic(path: Path, data: Union[str, bytes]) -> None:
+    """Write ``data`` to ``path`` by a temporary file in the same directory and a rename.
+
+    The temporary file is created exclusively (no symlink is followed); the rename replaces a
+    symlink at ``path`` instead of writing through it. On any error nothing is left behind.
+    """
+    path = Path(path)
+    payload = data.encode() if isinstance(data, str) else data
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}-{id(payload):x}")
+    try:
+        fd = os.open(tmp, _TEXT_FLAGS, 0o644)
+        try:
+            view = memoryview(payload)
+            while view:
+                view = view[os.write(fd, view):]
+        finally:
+            os.close(fd)
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
 
 
 @dataclass(frozen=True)
@@ -28,45 +68,82 @@ class RunDir:
     def status_path(self) -> Path:
         return self.path / STATUS
 
+    @property
+    def lock_path(self) -> Path:
+        """The lock of this run directory: beside it, in ``<runs>/.locks/`` (it must outlive a
+        rename of the directory to ``.old-N``, and must not match ``runs/<name>-*`` globs)."""
+        return self.path.parent / ".locks" / f"{self.path.name}.lock"
+
     def read_status(self) -> dict[str, Any]:
         """The status, or {} when none was written."""
         try:
             return json.loads(self.status_path.read_text())
-        except (FileNotFoundError, json.JSONDecodeError):
+        except (FileNotFoundError, NotADirectoryError, json.JSONDecodeError, UnicodeDecodeError):
             return {}
 
+    def write_file(self, name: str, data: Union[str, bytes]) -> Path:
+        """Write one file of the run directory atomically (never through a symlink)."""
+        target = self.path / name
+        write_file_atomic(target, data)
+        return target
+
     def write_status(self, **fields: Any) -> dict[str, Any]:
-        """Merge ``fields`` into status.json, atomically."""
-        status = {**self.read_status(), **fields, "updated": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
-        tmp = self.status_path.with_suffix(".tmp")
-        tmp.write_text(json.dumps(status, indent=2, default=str) + "\n")
-        os.replace(tmp, self.status_path)
+        """Merge ``fields`` into status.json, atomically. On a full disk the reserve is given back
+        and the write tried once more (so that a run can still be recorded as failed)."""
+        status = {**self.read_status(), **fields, "updated": _now()}
+        text = json.dumps(status, indent=2, default=str) + "\n"
+        try:
+            self.write_file(STATUS, text)
+        except OSError as exc:
+            if exc.errno not in (errno.ENOSPC, errno.EDQUOT) or not self.release_reserve():
+                raise
+            self.write_file(STATUS, text)
         return status
 
+    def state(self) -> str:
+        return str(self.read_status().get("state", ""))
+
     def is_finished(self) -> bool:
-        return self.read_status().get("state") == "finished"
+        return self.state() == "finished"
 
     def inputs_match(self, files: dict[str, str]) -> bool:
         """Whether the stored inputs are exactly ``files`` (same spec rendered by the same ctt)."""
         try:
             return all((self.path / name).read_text() == text for name, text in files.items())
-        except FileNotFoundError:
+        except (FileNotFoundError, NotADirectoryError, UnicodeDecodeError):
             return False
 
     def set_aside(self) -> Path:
         """Rename this directory to ``<name>.old-N`` (kept, never deleted) and return the new path."""
         n = 1
-        while (target := self.path.with_name(f"{self.path.name}.old-{n}")).exists():
+        while os.path.lexists(target := self.path.with_name(f"{self.path.name}.old-{n}")):
             n += 1
-        os.replace(self.path, target)
+        os.rename(self.path, target)
         return target
+
+    def create(self) -> None:
+        """Make the directory, new and empty (an existing one must have been set aside first)."""
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.path.mkdir()
 
     def write_inputs(self, files: dict[str, str], spec_dict: dict[str, Any]) -> None:
         """Write the normalized spec and the rendered files."""
         self.path.mkdir(parents=True, exist_ok=True)
-        (self.path / "spec.yaml").write_text(yaml.safe_dump(spec_dict, sort_keys=False))
+        self.write_file("spec.yaml", yaml.safe_dump(spec_dict, sort_keys=False))
         for name, text in files.items():
-            (self.path / name).write_text(text)
+            self.write_file(name, text)
+
+    def reserve_space(self) -> None:
+        """Keep a small file that a full disk can take back (see :meth:`write_status`)."""
+        write_file_atomic(self.path / RESERVE, b"\0" * RESERVE_BYTES)
+
+    def release_reserve(self) -> bool:
+        """Give the reserve back; True if there was one."""
+        try:
+            os.unlink(self.path / RESERVE)
+        except FileNotFoundError:
+            return False
+        return True
 
 
 def run_dir_for(runs_root: Path, name: str, spec_hash: str) -> RunDir:

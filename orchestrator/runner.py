@@ -45,6 +45,9 @@ class SolverCommand:
     expected: tuple[str, ...]
     #: variables added to the environment of the solver process
     env: tuple[tuple[str, str], ...] = ()
+    #: a line the solver prints when its last stage is done (None: exit code only); a solver
+    #: that exits 0 without it stopped early (its writes failed on a full disk, say)
+    done_marker: Optional[str] = "CTT_DONE"
 
     def environment(self) -> dict[str, str]:
         """The solver process's environment: ours, plus ``env`` where we have not set a variable."""
@@ -114,14 +117,36 @@ def solver_version(engine: str) -> str:
     return (f"YADE {match.group(1)}" if engine == "yade" else match.group(1)) if match else "unknown"
 
 
+#: below this many free bytes on the run directory's filesystem a running solver is stopped
+MIN_FREE_BYTES = 64 * 1024
+
+
+def disk_free(path: Path) -> int:
+    """Bytes free for an unprivileged writer on the filesystem of ``path`` (a large number if unknown)."""
+    try:
+        stat = os.statvfs(path)
+    except OSError:
+        return 1 << 62
+    return stat.f_bavail * stat.f_frsize
+
+
 def find_errors(*texts: str) -> list[str]:
     """Solver ERROR lines in the given texts."""
     return [m.group(0).strip() for text in texts for m in _ERROR.finditer(text)]
 
 
 class Terminated(KeyboardInterrupt):
-    """Raised in ctt's main thread on SIGTERM (``kill``, a batch system's time limit), so that a
-    terminated ctt stops its solver and records why, as for Ctrl-C."""
+    """Raised in ctt's main thread on SIGTERM (``kill``, a batch system's time limit) or SIGHUP
+    (the terminal closed), so that a terminated ctt stops its solver and records why, as for Ctrl-C."""
+
+    def __init__(self, signal_name: str = "SIGTERM"):
+        super().__init__(signal_name)
+        self.signal_name = signal_name
+
+    @property
+    def exit_code(self) -> int:
+        """The shell's code for death by this signal (128 + its number)."""
+        return 128 + int(getattr(signal, self.signal_name, signal.SIGTERM))
 
 
 class Stopped(KeyboardInterrupt):
@@ -175,34 +200,77 @@ def _stop_requested() -> Optional[str]:
     return None
 
 
+def check_stop() -> None:
+    """Raise :class:`Stopped` if a stop was requested for this thread's solvers (for waits)."""
+    pending = _stop_requested()
+    if pending is not None:
+        raise Stopped(pending)
+
+
 def stop_reason(stop: BaseException) -> str:
     """The status reason for a stop: SIGTERM, Ctrl-C, or a stop requested from another thread."""
     if isinstance(stop, Stopped):
         return str(stop)
-    return "terminated (SIGTERM)" if isinstance(stop, Terminated) else "interrupted by the user"
+    if isinstance(stop, Terminated):
+        return f"terminated ({stop.signal_name})"
+    return "interrupted by the user"
+
+
+#: the signals that end ctt cleanly: its solvers are stopped and their status says why
+STOP_SIGNALS = ("SIGTERM", "SIGHUP")
 
 
 def raise_terminated(signum: int, frame: object) -> None:
-    """A SIGTERM handler (installed by the CLI): solvers in every thread stop, the main thread raises."""
-    request_stop("terminated (SIGTERM)")
-    raise Terminated(f"signal {signum}")
+    """A SIGTERM/SIGHUP handler (installed by the CLI): solvers in every thread stop, the main thread raises."""
+    name = signal.Signals(signum).name
+    request_stop(f"terminated ({name})")
+    raise Terminated(name)
 
 
 @contextlib.contextmanager
 def sigterm_stops_solvers() -> Iterator[None]:
-    """While inside, SIGTERM raises :class:`Terminated` in the main thread, so running solvers
-    are stopped and their status says why (the previous handler is restored on exit; outside
-    the main thread nothing is installed)."""
+    """While inside, SIGTERM and SIGHUP raise :class:`Terminated` in the main thread, so running
+    solvers are stopped and their status says why (the previous handlers are restored on exit;
+    outside the main thread nothing is installed)."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
     clear_stop()
-    previous = signal.signal(signal.SIGTERM, raise_terminated)
+    previous = {name: signal.signal(getattr(signal, name), raise_terminated) for name in STOP_SIGNALS}
     try:
         yield
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for name, handler in previous.items():
+            signal.signal(getattr(signal, name), handler)
         clear_stop()
+
+
+def supervised(argv: list[str]) -> list[str]:
+    """``argv`` started so that the solver dies with the thread that started it, even when ctt is
+    killed with SIGKILL: Linux's parent-death signal, set by util-linux's ``setpriv`` (Essential
+    on Debian) before it execs the solver. Without setpriv the argv is unchanged, and a solver
+    left behind is found and stopped by the next ctt that takes its run directory."""
+    setpriv = shutil.which("setpriv")
+    return [setpriv, "--pdeathsig", "KILL", *argv] if setpriv else list(argv)
+
+
+def kill_group(proc: subprocess.Popen) -> None:
+    """Kill the solver and everything it started (it leads its own process group), then reap it."""
+    try:
+        os.killpg(proc.pid, signal.SIGKILL)
+    except (ProcessLookupError, PermissionError):
+        proc.kill()
+    proc.wait()
+
+
+def describe_failure(exc: BaseException) -> str:
+    """A status reason for an exception that ended a run inside ctt (not the solver's own failure)."""
+    if isinstance(exc, KeyboardInterrupt):
+        return stop_reason(exc)
+    if isinstance(exc, OSError):
+        where = f": {exc.filename}" if exc.filename else ""
+        return f"write error: {exc.strerror or exc}{where}"
+    return f"ctt error: {type(exc).__name__}: {exc}"
 
 
 def execute(run: RunDir, command: SolverCommand, timeout: float,
@@ -215,35 +283,42 @@ def execute(run: RunDir, command: SolverCommand, timeout: float,
         raise Stopped(pending)
     run.write_status(state="running", command=command.argv, started=time.time(), reason=None)
     start = time.perf_counter()
-    with open(stdout_path, "w") as out, open(stderr_path, "w") as err:
-        proc = subprocess.Popen(command.argv, cwd=run.path, stdout=out, stderr=err, stdin=subprocess.DEVNULL,
-                                env=command.environment())
-        run.write_status(solver_pid=proc.pid)
+    flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW | os.O_CLOEXEC
+    with open(os.open(stdout_path, flags, 0o644), "w") as out, open(os.open(stderr_path, flags, 0o644), "w") as err:
+        # its own process group (killed as a whole, and a Ctrl-C reaches ctt only, which stops it)
+        proc = subprocess.Popen(supervised(command.argv), cwd=run.path, stdout=out, stderr=err,
+                                stdin=subprocess.DEVNULL, env=command.environment(), start_new_session=True)
         # A thread blocks in wait() so that the exit is seen at once (Popen.wait(timeout) polls, up to
         # 50 ms late); this thread polls the progress and the timeout meanwhile.
         exited = threading.Event()
         threading.Thread(target=lambda: (proc.wait(), exited.set()), daemon=True).start()
-        for hook in _solver_start_hooks:
-            hook()
         try:
+            run.write_status(solver_pid=proc.pid, solver_pgid=proc.pid)
+            for hook in _solver_start_hooks:
+                hook()
             while not exited.wait(poll_seconds):
                 pending = _stop_requested()
                 if pending is not None:
                     raise Stopped(pending)
                 if on_poll:
                     on_poll()
+                free = disk_free(run.path)
+                if free < MIN_FREE_BYTES:  # the solver's writes are failing: stop it now, not hours later
+                    kill_group(proc)
+                    reason = f"disk full: {free} bytes free on the filesystem of the run directory"
+                    run.write_status(state="failed", reason=reason, solver_seconds=time.perf_counter() - start)
+                    raise SolverFailed(f"{command.engine} stopped: {reason}", run.path)
                 if time.perf_counter() - start > timeout:
-                    proc.kill()
-                    proc.wait()
+                    kill_group(proc)
                     elapsed = time.perf_counter() - start
                     run.write_status(state="failed", reason=f"timed out after {timeout:g} s",
                                      solver_seconds=elapsed)
                     raise SolverFailed(f"{command.engine} timed out after {timeout:g} s", run.path)
-        except KeyboardInterrupt as stop:
-            proc.kill()
-            proc.wait()
-            reason = stop_reason(stop)
-            run.write_status(state="failed", reason=reason, solver_seconds=time.perf_counter() - start)
+        except SolverFailed:
+            raise
+        except BaseException as exc:  # a signal, a stop request or any error in ctt: the solver goes too
+            kill_group(proc)
+            run.write_status(state="failed", reason=describe_failure(exc), solver_seconds=time.perf_counter() - start)
             raise
     elapsed = time.perf_counter() - start
     if on_poll:
@@ -258,22 +333,12 @@ def execute(run: RunDir, command: SolverCommand, timeout: float,
         reason = f"solver exited with code {proc.returncode}"
     elif missing:
         reason = f"expected outputs missing: {', '.join(missing)}"
+    elif command.done_marker and not any(line.startswith(command.done_marker) for line in texts[0].splitlines()):
+        reason = f"the solver exited before its last stage was done (no {command.done_marker} line in its output)"
+    if reason and disk_free(run.path) < MIN_FREE_BYTES:
+        reason += f"; the disk of the run directory is full ({disk_free(run.path)} bytes free)"
     if reason:
         run.write_status(state="failed", reason=reason, returncode=proc.returncode, solver_seconds=elapsed)
         raise SolverFailed(f"{command.engine} failed: {reason}", run.path)
     run.write_status(returncode=0, solver_seconds=elapsed)
     return elapsed
-
-
-def tail_last_line(path: Path) -> Optional[str]:
-    """The last complete line of a growing text file (None if there is none yet)."""
-    try:
-        with open(path, "rb") as handle:
-            handle.seek(0, os.SEEK_END)
-            size = handle.tell()
-            handle.seek(max(0, size - 4096))
-            lines = handle.read().decode(errors="replace").splitlines()
-    except FileNotFoundError:
-        return None
-    complete = [ln for ln in lines[:-1] if ln.strip()] if lines else []
-    return complete[-1] if complete else None

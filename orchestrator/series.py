@@ -279,12 +279,29 @@ def member_rows(series: Series, results: Sequence[dict[str, Any]]) -> pd.DataFra
     return pd.DataFrame(rows)
 
 
+def check_distinct_directories(series: Series, runs_root: Path) -> None:
+    """SpecError (before anything runs) if two members would share one run directory: the same
+    spec twice, e.g. ``--set name=a,a``; one directory must never hold two solvers."""
+    from .rundir import run_dir_for
+    from .specio import spec_hash
+
+    seen: dict[Path, Member] = {}
+    for member in series.members:
+        path = run_dir_for(runs_root, member.spec.name, spec_hash(member.spec)).path
+        if path in seen:
+            first = seen[path]
+            raise SpecError([f"{series.source}: series members {first.index} ({first.values}) and {member.index} "
+                             f"({member.values}) are the same test (run directory {path}): allowed: distinct members"])
+        seen[path] = member
+
+
 def run_series(series: Series, runs_root: Path, *, workers: Optional[int] = None, np: int = 1,
                timeout: float = 6 * 3600.0, force: bool = False, dask: Optional[str] = None,
                quiet: bool = False) -> Path:
     """Run every member (missing or failed ones only, unless ``force``); write the series directory."""
     workers = workers or os.cpu_count() or 1
     runs_root = Path(runs_root)
+    check_distinct_directories(series, runs_root)
     out = runs_root / f"{series.name}-series-{series.digest}"
     out.mkdir(parents=True, exist_ok=True)
     start = time.time()

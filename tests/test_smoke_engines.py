@@ -77,7 +77,11 @@ def test_peak_friction_angle_in_range_for_mu_0_3(engine_run):
 def test_summary_equals_values_recomputed_from_results_csv(engine_run):
     table, shear = _shear(engine_run)
     summary = json.loads((engine_run.path / "summary.json").read_text())
+    # the completion fields come from the spec and the solver's output, the rest from the table
+    completion = {key: summary.pop(key) for key in ("target_axial_strain", "eps_a_reached", "reached_target_strain")}
     assert summarize(table) == pytest.approx(summary, rel=1e-9)
+    assert completion["reached_target_strain"] is True and completion["target_axial_strain"] == 0.10
+    assert completion["eps_a_reached"] == shear["eps_a"].max()
     i = int(shear["q"].idxmax())
     s1, s3 = shear["sigma_a"].iloc[i], shear["sigma_r"].iloc[i]
     assert summary["peak_q"] == pytest.approx(shear["q"].max(), rel=1e-12)

@@ -202,6 +202,9 @@ def _scan(path: str | os.PathLike[str], buf: mmap.mmap) -> _Index:
                 return _Index(layout, snapshots, f"its header at byte {start} is incomplete")
             raise DumpParseError(path, f"incomplete snapshot header at byte {start}")
         step, count, snap_layout, data_start = header
+        if snapshots and step < snapshots[-1].step:
+            raise DumpParseError(path, f"step {step} follows step {snapshots[-1].step}: the steps go back, so two "
+                                       "solvers wrote this dump at once or it is corrupt")
         layout = layout or snap_layout
         if snap_layout != layout:
             raise DumpParseError(

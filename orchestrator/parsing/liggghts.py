@@ -54,9 +54,26 @@ def read_raw_table(path: Path) -> pd.DataFrame:
         if len(parts) != len(RAW_COLUMNS):
             warnings.warn(f"{path}: dropping incomplete line {line[:60]!r}", TruncatedDumpWarning, stacklevel=2)
             continue
-        rows.append([float(v) for v in parts])
+        try:
+            rows.append([float(v) for v in parts])
+        except ValueError:
+            raise ParseError(f"{path}: not a number in line {line[:60]!r}") from None
+    frame = pd.DataFrame(rows, columns=RAW_COLUMNS)
+    check_steps_increase(frame["step"].to_numpy(), path)
     # the row at the start of a stage may be written twice (reference row + periodic output)
-    return pd.DataFrame(rows, columns=RAW_COLUMNS).drop_duplicates("step", keep="first").reset_index(drop=True)
+    return frame.drop_duplicates("step", keep="first").reset_index(drop=True)
+
+
+def check_steps_increase(steps: np.ndarray, path: Path) -> None:
+    """ParseError unless the steps never decrease (a repeated step is allowed: a stage's first row
+    may be written twice). Decreasing steps mean two solvers wrote the file, or it is corrupt."""
+    if len(steps) < 2:
+        return
+    back = np.nonzero(np.diff(steps) < 0)[0]
+    if len(back):
+        i = int(back[0])
+        raise ParseError(f"{path}: step {steps[i + 1]:.0f} follows step {steps[i]:.0f} (data row {i + 2}): the "
+                         "steps go back, so two solvers wrote this table at once or it is corrupt")
 
 
 def shear_reference(run_dir: Path) -> tuple[float, float]:

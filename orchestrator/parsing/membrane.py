@@ -161,7 +161,10 @@ def read_membrane_table(run_dir: Path) -> pd.DataFrame:
     """table_membrane.txt as written (YADE: step axial_force grain_force_top_row
     grain_force_bottom_row radial_force transmitted_pressure intact_bonds; LIGGGHTS: step, the end
     rows' total axial force, intact_bonds), one row per step: read it through membrane_forces."""
+    from .liggghts import check_steps_increase
+
     own = pd.read_csv(Path(run_dir) / MEMBRANE_TABLE, sep=r"\s+", comment="#")
+    check_steps_increase(own["step"].to_numpy(), Path(run_dir) / MEMBRANE_TABLE)
     return own.drop_duplicates("step", keep="last").reset_index(drop=True)
 
 
