@@ -1,35 +1,31 @@
-# Two commands do all the set-up on a fresh Debian machine:
-#   make demo   installs everything and runs the default triaxial test (configs/demo.yaml)
-#   make test   installs everything and runs the test suite
-SUDO := $(shell [ "$$(id -u)" = "0" ] || echo sudo)
-PYTHON ?= python3
-PIP := $(PYTHON) -m pip
+# Two commands do all the set-up on a fresh Debian 12 machine (make is not needed for them):
+#   sh bootstrap.sh demo   installs everything and runs the default triaxial test (configs/demo.yaml)
+#   sh bootstrap.sh test   installs everything and runs the test suite
+# bootstrap.sh installs LIGGGHTS, YADE and Debian's python3 (apt-get, only what is missing),
+# builds .venv with /usr/bin/python3 and pip-installs ctt into it; the targets below use
+# that .venv's python. Each target installs first (a no-op when everything is there).
+PYTHON := .venv/bin/python
+BOOTSTRAP := sh bootstrap.sh
 
-.PHONY: setup solvers python demo test test-fast bench smoke
+.PHONY: setup setup-test demo test test-fast smoke bench validate-diagnose
 
-# Both DEM engines from Debian: LIGGGHTS (liggghts -in deck) and YADE (yade -n -x script.py).
-SOLVER_PACKAGES := liggghts yade
+setup:
+	$(BOOTSTRAP) setup
 
-solvers:
-	@missing=""; for p in $(SOLVER_PACKAGES); do command -v $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
-	if [ -n "$$missing" ]; then $(SUDO) apt-get update && DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y $$missing; fi
+setup-test:
+	$(BOOTSTRAP) setup-test
 
-python:
-	$(PIP) install --quiet -e '.[test]'
+demo:
+	$(BOOTSTRAP) demo
 
-setup: solvers python
+test:
+	$(BOOTSTRAP) test
 
-demo: setup
-	$(PYTHON) -m orchestrator.cli run configs/demo.yaml
+test-fast:
+	$(BOOTSTRAP) test -m "not solver"
 
 smoke: setup
 	$(PYTHON) -m orchestrator.cli run configs/smoke.yaml
-
-test: setup
-	$(PYTHON) -m pytest -q
-
-test-fast: python
-	$(PYTHON) -m pytest -q -m "not solver"
 
 bench: setup
 	$(PYTHON) bench/bench_liggghts.py
@@ -37,6 +33,5 @@ bench: setup
 
 # ctt diagnose: the full hidden-effect matrix (every usable library effect at two strengths, null
 # cases, effects left out of the library) on the smoke sample; prints named against true effects.
-.PHONY: validate-diagnose
 validate-diagnose: setup
 	$(PYTHON) -m orchestrator.diagnose.validate --out runs/validate-diagnose
