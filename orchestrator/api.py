@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import json
 import os
 import sys
@@ -14,10 +15,10 @@ from typing import Callable, Optional
 import pandas as pd
 import yaml
 
-from . import analysis, plots
+from . import analysis, plausibility, plots
 from .engines import liggghts, yade
 from .engines.common import prepare
-from .errors import CttError, ParseError, SpecError, WriteFailed
+from .errors import CttError, ParseError, SpecError, WriteFailed, printable, shown
 from .packing import PackingError
 from .parsing.liggghts import parse_run
 from .rundir import RunDir, run_dir_for
@@ -27,6 +28,7 @@ from .runner import (SolverCommand, check_stop, describe_failure, execute, liggg
 from .jsondata import json_safe
 from .membrane_setup import membrane_setup
 from .spec import Spec
+from .templating import template_source
 from .specio import merge, load_spec, parse_spec, spec_hash, spec_to_dict
 
 DEFAULT_TIMEOUT = 6 * 3600.0
@@ -40,21 +42,30 @@ class Rendered:
     spec_hash: str
     files: dict[str, str]
     plan: object
+    #: where the templates came from: "shipped", or the override folder and its digest
+    templates: str = "shipped"
 
 
 def render_spec(spec: Spec, source: str = "<spec>") -> Rendered:
-    """Render all input files of a spec (raises SpecError for an impossible packing)."""
+    """Render all input files of a spec: the one check of everything a run needs, used by
+    ``ctt validate`` as by ``ctt run`` (SpecError for an implausible spec, an impossible packing
+    or a bad packing file)."""
+    plausibility.check_spec(spec, source)
     try:
         plan, packing = prepare(spec)
     except PackingError as exc:
-        raise SpecError([f"{source}: sample: {exc}"]) from None
+        raise SpecError([printable(f"{source}: sample.generation: {exc}")]) from None
+    plausibility.check_plan(spec, plan, source)
     digest = spec_hash(spec)
+    source = template_source()
+    if source.override is not None:  # other templates, other inputs: another run directory
+        digest = hashlib.sha256(f"{digest}:{source.digest}".encode()).hexdigest()[:8]
     renderer = liggghts.render if spec.engine == "liggghts" else yade.render
     try:
         files = renderer(spec_to_dict(spec), plan, packing, digest, membrane_setup(spec, plan))
     except yade.MappingError as exc:
         raise SpecError([f"{source}: {exc.key} = {exc.value!r}: allowed: {exc.allowed}"]) from None
-    return Rendered(spec, digest, files, plan)
+    return Rendered(spec, digest, files, plan, source.describe())
 
 
 def solver_command(engine: str, np: int = 1) -> SolverCommand:
@@ -90,8 +101,13 @@ def finish(run: RunDir) -> tuple[pd.DataFrame, dict]:
     Raises ParseError (and writes nothing) when the run has no shear rows to summarize, so a
     good summary is never replaced by an error record.
     """
-    table = parse_run(run.path)
-    summary = analysis.summarize(table)
+    try:
+        table = parse_run(run.path)
+        summary = analysis.summarize(table)
+    except CttError:
+        raise
+    except (OSError, ValueError, KeyError, TypeError, IndexError) as exc:  # a damaged or foreign directory
+        raise ParseError(f"{run.path}: cannot be summarized: {type(exc).__name__}: {shown(str(exc))}") from None
     if "error" in summary:
         raise ParseError(f"{run.path}: {summary['error']}: the test did not reach the shear stage")
     summary.update(analysis.completion(table, _target_strain(run), _shear_done(run)))
@@ -201,7 +217,7 @@ def _run_locked(run: RunDir, spec: Spec, rendered: Rendered, command: SolverComm
         run.reserve_space()
         run.write_inputs(rendered.files, spec_to_dict(spec))
         run.write_status(state="running", engine=spec.engine, solver_version=None, spec_hash=rendered.spec_hash,
-                         np=np, created=time.time(), ctt_pid=os.getpid())
+                         templates=rendered.templates, np=np, created=time.time(), ctt_pid=os.getpid())
         poll, close = _progress_callback(run, spec.stages.shear.target_axial_strain, quiet)
         wall_start = time.perf_counter()
         solver_seconds = execute(run, command, timeout, on_poll=poll)

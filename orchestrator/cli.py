@@ -8,16 +8,41 @@ import json
 import sys
 from pathlib import Path
 
-from .errors import CttError, SpecError
+from . import cli_types as T
+from .errors import CttError, SpecError, printable
 from .runner import Terminated, sigterm_stops_solvers
 
 
 def _cmd_validate(args: argparse.Namespace) -> int:
-    from .specio import load_spec
+    """Every check ctt run makes before its solver starts (the same function: render_spec)."""
+    paths = [Path(p) for p in args.spec]
+    specs = [q for p in paths for q in (sorted(p.glob("*.yaml")) if p.is_dir() else [p])]
+    failed = 0
+    for path in specs:
+        try:
+            print(printable(_validate_one(path)))
+        except SpecError as exc:
+            failed += 1
+            for line in exc.lines:
+                print(printable(line), file=sys.stderr)
+    return 2 if failed else 0
 
-    spec = load_spec(args.spec)
-    print(f"{args.spec}: valid ({spec.name}, engine {spec.engine})")
-    return 0
+
+def _validate_one(path: Path) -> str:
+    """Validate and render one spec or series file; the line to print (SpecError otherwise)."""
+    from .api import render_spec
+    from .series import build_series
+    from .specio import parse_spec, read_yaml
+
+    data = read_yaml(path)
+    if isinstance(data, dict) and "series" in data:
+        series = build_series(data, str(path), path.parent)
+        for member in series.members:
+            render_spec(member.spec, f"{path} (series member {member.index}: {member.values})")
+        return f"{path}: valid series ({series.name}, {len(series.members)} members)"
+    spec = parse_spec(data, str(path), path.parent)
+    rendered = render_spec(spec, str(path))
+    return f"{path}: valid ({spec.name}, engine {spec.engine}, {rendered.plan.n_particles} grains)"
 
 
 def _cmd_render(args: argparse.Namespace) -> int:
@@ -60,6 +85,8 @@ def _cmd_summarize(args: argparse.Namespace) -> int:
     run = RunDir(Path(args.run_dir))
     if not run.path.is_dir():
         raise CttError(f"{run.path}: no such run directory")
+    if not (run.path / "spec.yaml").is_file():
+        raise CttError(f"{run.path}: not a ctt run directory (no spec.yaml)")
     try:
         with run_lock(run, wait=False):
             interrupted = recover_interrupted(run)
@@ -104,15 +131,16 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
 
 def _parse_sets(items: list[str]) -> dict[str, list]:
-    """--set KEY=V1,V2 ... -> {KEY: [V1, V2]} (values read as YAML scalars: numbers stay numbers)."""
-    import yaml
+    """--set KEY=V1,V2 ... -> {KEY: [V1, V2]}; each value is read exactly as the same text in a spec
+    file would be (YAML 1.2 scalars: ``100e3`` is a number, ``010`` is 10)."""
+    from .specio import load_yaml_text
 
     sweep: dict[str, list] = {}
     for item in items:
         key, sep, values = item.partition("=")
-        if not sep or not key or not values:
-            raise SpecError([f"--set {item}: allowed: KEY=V1,V2,... (a dotted spec key and its values)"])
-        sweep[key.strip()] = [yaml.safe_load(v) for v in values.split(",")]
+        if not sep or not key.strip() or not values:
+            raise SpecError([printable(f"--set {item[:200]}: allowed: KEY=V1,V2,... (a dotted spec key and its values)")])
+        sweep[key.strip()] = [load_yaml_text(v, f"--set {key.strip()[:100]}") for v in values.split(",")]
     return sweep
 
 
@@ -185,43 +213,43 @@ def _cmd_diagnose(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="ctt", description="Virtual conventional triaxial tests with DEM solvers")
+    parser = T.Parser(prog="ctt", description="Virtual conventional triaxial tests with DEM solvers")
     sub = parser.add_subparsers(dest="command", required=True)
-    p = sub.add_parser("validate", help="check a spec file")
-    p.add_argument("spec")
+    p = sub.add_parser("validate", help="check spec files (or every *.yaml of a folder) as ctt run would")
+    p.add_argument("spec", nargs="+")
     p.set_defaults(func=_cmd_validate)
     p = sub.add_parser("render", help="write the solver inputs of a spec without running")
     p.add_argument("spec")
-    p.add_argument("--out", required=True)
+    p.add_argument("--out", required=True, type=T.writable_folder)
     p.set_defaults(func=_cmd_render)
     p = sub.add_parser("run", help="run a test: render, solve, parse, summarize")
     p.add_argument("spec")
-    p.add_argument("--runs-dir", default="runs")
+    p.add_argument("--runs-dir", default="runs", type=T.writable_folder)
     p.add_argument("--force", action="store_true", help="rerun even if an identical run finished")
     p.add_argument("--quiet", action="store_true", help="no progress bar (CI)")
     p.add_argument("--engine", choices=["liggghts", "yade", "both"], default=None,
                    help="override the spec's engine (both: one run per engine)")
-    p.add_argument("--np", type=int, default=1, help="MPI ranks for LIGGGHTS")
-    p.add_argument("--timeout", type=float, default=6 * 3600.0, help="seconds before the solver is killed")
+    p.add_argument("--np", type=T.count, default=1, help="MPI ranks for LIGGGHTS")
+    p.add_argument("--timeout", type=T.seconds, default=6 * 3600.0, help="seconds before the solver is killed")
     p.set_defaults(func=_cmd_run)
     p = sub.add_parser("series", help="run a test series (sweep of sigma3 or any spec value), in parallel")
     p.add_argument("spec")
-    p.add_argument("--sigma3", type=float, nargs="+", help="confining pressures (Pa) to sweep")
+    p.add_argument("--sigma3", type=T.pascals, nargs="+", help="confining pressures (Pa) to sweep")
     p.add_argument("--set", action="append", metavar="KEY=V1,V2", help="sweep any spec value (dotted key)")
     p.add_argument("--mode", choices=["product", "zip"], default=None, help="how several sweeps combine")
-    p.add_argument("--workers", type=int, default=None, help="parallel members (default: number of cores)")
+    p.add_argument("--workers", type=T.count, default=None, help="parallel members (default: number of cores)")
     p.add_argument("--dask", metavar="ADDRESS", default=None, help="submit members to this Dask scheduler")
     p.add_argument("--engine", choices=["liggghts", "yade"], default=None, help="override the spec's engine")
-    p.add_argument("--runs-dir", default="runs")
+    p.add_argument("--runs-dir", default="runs", type=T.writable_folder)
     p.add_argument("--force", action="store_true", help="rerun members even if finished")
     p.add_argument("--quiet", action="store_true")
-    p.add_argument("--np", type=int, default=1, help="MPI ranks per LIGGGHTS member")
-    p.add_argument("--timeout", type=float, default=6 * 3600.0, help="seconds before a member's solver is killed")
+    p.add_argument("--np", type=T.count, default=1, help="MPI ranks per LIGGGHTS member")
+    p.add_argument("--timeout", type=T.seconds, default=6 * 3600.0, help="seconds before a member's solver is killed")
     p.set_defaults(func=_cmd_series)
     p = sub.add_parser("report", help="HTML report of a run or series: parameters, grain scale, figures")
     p.add_argument("path", help="a run directory or a series directory")
-    p.add_argument("--out", required=True)
-    p.add_argument("--mc-points", type=int, default=10**7, help="Monte Carlo points per porosity snapshot")
+    p.add_argument("--out", required=True, type=T.writable_folder)
+    p.add_argument("--mc-points", type=T.count, default=10**7, help="Monte Carlo points per porosity snapshot")
     p.set_defaults(func=_cmd_report)
     p = sub.add_parser("summarize", help="(re)parse a run directory into results.csv, summary.json, plot.png")
     p.add_argument("run_dir")
@@ -230,7 +258,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("run_dirs", nargs="+", metavar="RUN_DIR", help="run directories; the first is the reference")
     p.add_argument("--measured", action="extend", nargs="+", metavar="FILE.csv",
                    help="measured lab data (CSV, units in the header) to overlay and fit")
-    p.add_argument("--out", required=True, metavar="DIR", help="directory for report.html and its files")
+    p.add_argument("--out", required=True, metavar="DIR", type=T.writable_folder, help="directory for report.html and its files")
     p.set_defaults(func=_cmd_compare)
     _add_diagnose_parsers(sub)
     return parser
@@ -241,70 +269,73 @@ def _add_diagnose_parsers(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("synth", help="hidden-effect 'measured' curves from a truth spec (truth stored apart)")
     p.add_argument("--spec", required=True, help="the truth spec (effects may also be set with --effect)")
     p.add_argument("--effect", action="append", metavar="NAME=VALUE", help="switch a library effect on")
-    p.add_argument("--sigma3", type=float, nargs="+", required=True, help="confining pressures (Pa), one file each")
-    p.add_argument("--height", type=float, nargs="+", default=None, metavar="H",
+    p.add_argument("--sigma3", type=T.pascals, nargs="+", required=True, help="confining pressures (Pa), one file each")
+    p.add_argument("--height", type=T.metres, nargs="+", default=None, metavar="H",
                    help="sample heights (m): one test per sigma3 and height (cross product); each file states "
                         "its height; default: the spec's sample, no height stated")
     p.add_argument("--noise", default="q=1%,eps_v=1e-4,corr=0.01", help="q=<Pa|%%>,eps_v=<strain>,corr=<strain>")
-    p.add_argument("--seed", type=int, default=None, help="packing seed of the truth (default: spec seed + 1000)")
-    p.add_argument("--scale", type=float, default=None,
+    p.add_argument("--seed", type=T.count, default=None, help="packing seed of the truth (default: spec seed + 1000)")
+    p.add_argument("--scale", type=T.positive(), default=None,
                    help="sample size factor of the truth (other grain count; default: twice the grains)")
-    p.add_argument("--specimens", type=int, default=1, metavar="R",
+    p.add_argument("--specimens", type=T.count, default=1, metavar="R",
                    help="replicate specimens per test (truth packings seed .. seed+R-1); each file holds "
                         "their mean curve and states '# specimens = R' (default 1)")
-    p.add_argument("--every", type=int, default=2, help="keep every n-th output row")
-    p.add_argument("--rng-seed", type=int, default=0, help="seed of the noise")
+    p.add_argument("--every", type=T.count, default=2, help="keep every n-th output row")
+    p.add_argument("--rng-seed", type=T.non_negative(int), default=0, help="seed of the noise")
     p.add_argument("--truth", default=None, help="where to write the truth (default OUT/truth.json)")
-    p.add_argument("--out", required=True)
-    p.add_argument("--runs-dir", default="runs")
-    p.add_argument("--workers", type=int, default=None)
+    p.add_argument("--out", required=True, type=T.writable_folder)
+    p.add_argument("--runs-dir", default="runs", type=T.writable_folder)
+    p.add_argument("--workers", type=T.count, default=None)
     p.set_defaults(func=_cmd_synth)
     p = sub.add_parser("diagnose", help="calibrate, find and add the missing effect, report the gap")
     p.add_argument("--spec", required=True, help="the base spec")
     p.add_argument("--measured", action="extend", nargs="+", required=True, metavar="FILE.csv",
                    help="measured tests, one file each (its sigma3 and, if stated, its sample height and diameter)")
-    p.add_argument("--out", required=True)
-    p.add_argument("--runs-dir", default="runs")
-    p.add_argument("--seeds", type=int, default=2, help="packing seeds per model point (scatter estimate)")
-    p.add_argument("--iterations", type=int, default=2, help="Gauss-Newton steps of the base calibration")
-    p.add_argument("--refit-iterations", type=int, default=3, help="Gauss-Newton steps of each candidate refit")
-    p.add_argument("--top", type=int, default=2, help="candidates refitted")
+    p.add_argument("--out", required=True, type=T.writable_folder)
+    p.add_argument("--runs-dir", default="runs", type=T.writable_folder)
+    p.add_argument("--seeds", type=T.count, default=2, help="packing seeds per model point (scatter estimate)")
+    p.add_argument("--iterations", type=T.non_negative(int), default=2, help="Gauss-Newton steps of the base calibration")
+    p.add_argument("--refit-iterations", type=T.non_negative(int), default=3, help="Gauss-Newton steps of each candidate refit")
+    p.add_argument("--top", type=T.count, default=2, help="candidates refitted")
     p.add_argument("--effects", nargs="+", default=None, help="only these library effects")
     p.add_argument("--exclude", nargs="+", default=None, help="leave these library effects out")
     p.add_argument("--include-expensive", action="store_true", help="also the expensive effects (membrane)")
-    p.add_argument("--bic-threshold", type=float, default=6.0)
-    p.add_argument("--confirm-seeds", type=int, default=2, help="fresh seeds for the final decisions")
-    p.add_argument("--gap-seeds", type=int, default=12,
+    p.add_argument("--bic-threshold", type=T.finite, default=6.0)
+    p.add_argument("--confirm-seeds", type=T.non_negative(int), default=2, help="fresh seeds for the final decisions")
+    p.add_argument("--gap-seeds", type=T.non_negative(int), default=12,
                    help="with an effect named, rerun the base and the extended model up to this many seeds "
                         "for the gaps of the report (0: the decision's seeds only)")
-    p.add_argument("--max-seeds", type=int, default=10,
+    p.add_argument("--max-seeds", type=T.non_negative(int), default=10,
                    help="a decision that fails only the DEM-noise margin may add fresh seeds up to this many "
                         "per point (0: never)")
-    p.add_argument("--resolution-scale", type=float, default=1.26,
+    p.add_argument("--resolution-scale", type=T.non_negative(), default=1.26,
                    help="also run the base with its sample this much larger (1.26: twice the grains); the change "
                         "of its mean is the model's resolution discrepancy in the noise (0: off)")
     p.add_argument("--pairs", action="store_true", help="also refit the two best accepted effects together")
-    p.add_argument("--workers", type=int, default=None)
+    p.add_argument("--workers", type=T.count, default=None)
     p.add_argument("--dask", metavar="ADDRESS", default=None)
-    p.add_argument("--timeout", type=float, default=3600.0, help="seconds before a run's solver is killed")
+    p.add_argument("--timeout", type=T.seconds, default=3600.0, help="seconds before a run's solver is killed")
     p.set_defaults(func=_cmd_diagnose)
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    try:
+        args = build_parser().parse_args(argv)
+    except SystemExit as done:  # --help, or a bad option (one line already printed): its exit code
+        return int(done.code or 0)
     try:
         with sigterm_stops_solvers():  # a killed ctt stops its solver, status says why
             return args.func(args)
     except SpecError as exc:
         for line in exc.lines:
-            print(line, file=sys.stderr)
+            print(printable(line), file=sys.stderr)
         return exc.exit_code
     except CttError as exc:
-        print(f"ctt: error: {exc}", file=sys.stderr)
+        print(printable(f"ctt: error: {exc}"), file=sys.stderr)
         return exc.exit_code
     except OSError as exc:  # a write outside a run (a report, a series record): one line, no traceback
         where = f": {exc.filename}" if exc.filename else ""
-        print(f"ctt: error: {exc.strerror or exc}{where}", file=sys.stderr)
+        print(printable(f"ctt: error: {exc.strerror or exc}{where}"), file=sys.stderr)
         return 7
     except KeyboardInterrupt as stop:  # the running solver was stopped and its status says why
         terminated = isinstance(stop, Terminated)

@@ -67,7 +67,7 @@ from typing import Optional
 
 import numpy as np
 
-from .errors import SpecError
+from .errors import SpecError, shown
 
 STRESS_UNITS = {"Pa": 1.0, "kPa": 1.0e3, "MPa": 1.0e6}
 STRAIN_UNITS = {"-": 1.0, "%": 1.0e-2}
@@ -235,17 +235,41 @@ def require_sigma3(data: MeasuredData) -> float:
     return value
 
 
+MAX_BYTES = 32 << 20
+MAX_LINE = 10_000
+#: what each column may hold once in SI (Pa, strain as a fraction); outside, a value is a typo or a
+#: wrong unit, never a triaxial test: stresses up to 10 GPa, strains within +-100 %
+VALUE_RANGES = {
+    "eps_a": (0.0, 1.0, "an axial strain from 0 to 100 % (compression positive, from the start of shear)"),
+    "q": (-1e10, 1e10, "a deviator stress within +-10 GPa"),
+    "eps_v": (-1.0, 1.0, "a volumetric strain within +-100 %"),
+    "sigma3": (1e-300, 1e10, "a confining pressure > 0 and at most 10 GPa"),
+    "q_err": (-1e10, 1e10, "an uncertainty from 0 to 10 GPa"),  # below 0: 'negative uncertainty' below
+    "eps_v_err": (-1.0, 1.0, "an uncertainty from 0 to 100 %"),
+}
+
+
 def read_measured(path: str | Path) -> MeasuredData:
     """Read and check one measured-data CSV file (see the module docstring for the format)."""
     path = Path(path)
     if not path.is_file():
         raise MeasuredDataError(f"{path}: (file): no such file; allowed: a CSV file of measured data")
     try:
+        if path.stat().st_size > MAX_BYTES:
+            raise MeasuredDataError(f"{path}: (file): {path.stat().st_size} bytes; allowed: at most {MAX_BYTES}")
         text = path.read_text(encoding="utf-8-sig")
     except (OSError, UnicodeDecodeError) as exc:
         raise MeasuredDataError(f"{path}: (file): cannot be read as UTF-8 text ({exc.__class__.__name__})") from None
-    rows = [(lineno, cells) for lineno, cells in enumerate(csv.reader(text.splitlines()), start=1)
-            if cells and any(c.strip() for c in cells) and not cells[0].lstrip().startswith("#")]
+    rows = []
+    for lineno, line in enumerate(text.splitlines(), start=1):
+        if len(line) > MAX_LINE:
+            raise MeasuredDataError(f"{path}: line {lineno}: {len(line)} characters; allowed: at most {MAX_LINE}")
+        try:
+            cells = next(csv.reader([line]), [])
+        except csv.Error as exc:
+            raise MeasuredDataError(f"{path}: line {lineno}: not CSV ({exc}); allowed: comma-separated values") from None
+        if cells and any(c.strip() for c in cells) and not cells[0].lstrip().startswith("#"):
+            rows.append((lineno, cells))
     if not rows:
         raise MeasuredDataError(f"{path}: (file): no header line; allowed: a header such as 'eps_a [%], q [kPa]'")
     header_line, header = rows[0]
@@ -261,9 +285,14 @@ def read_measured(path: str | Path) -> MeasuredData:
             except ValueError:
                 value = float("nan")
             if not math.isfinite(value):
-                raise MeasuredDataError(f"{path}: line {lineno}, column {name}: {cell.strip()!r} is not a number; "
+                raise MeasuredDataError(f"{path}: line {lineno}, column {name}: {shown(cell.strip())} is not a number; "
                                         f"allowed: a finite number in [{unit}]")
-            data[name].append(value * COLUMNS[name][unit])
+            value *= COLUMNS[name][unit]
+            low, high, what = VALUE_RANGES[name]
+            if not (math.isfinite(value) and low <= value <= high):
+                raise MeasuredDataError(f"{path}: line {lineno}, column {name}: {shown(cell.strip())} [{unit}]; "
+                                        f"allowed: {what}")
+            data[name].append(value)
     if len(data["eps_a"]) < MIN_ROWS:
         raise MeasuredDataError(f"{path}: (file): {len(data['eps_a'])} data row(s); allowed: at least {MIN_ROWS}")
     eps_a = np.asarray(data["eps_a"])
@@ -271,8 +300,8 @@ def read_measured(path: str | Path) -> MeasuredData:
     if np.any(steps <= 0):
         i = int(np.argmax(steps <= 0)) + 1
         lineno, cells = rows[1 + i]
-        shown = cells[[name for name, _ in columns].index("eps_a")].strip()
-        raise MeasuredDataError(f"{path}: line {lineno}, column eps_a: {shown} does not increase; "
+        cell = shown(cells[[name for name, _ in columns].index("eps_a")].strip())
+        raise MeasuredDataError(f"{path}: line {lineno}, column eps_a: {cell} does not increase; "
                                 f"allowed: strictly increasing axial strain (compression positive)")
     units = {name: unit for name, unit in columns}
     optional = {name: (np.asarray(data[name]) if name in data else None) for name in OPTIONAL}

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import csv
+import io
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -9,7 +11,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .errors import shown
 from .spec import Spec
+
+DIAMETER_RANGE = (1e-6, 1.0)  # m, as spec.Diameter
 
 
 class PackingError(ValueError):
@@ -89,20 +94,85 @@ def place_random(radii: np.ndarray, cyl_radius: float, z_low: float, z_high: flo
     return xyz[inverse]
 
 
+#: the largest overlap of two grains of a packing file, as a fraction of the smaller diameter
+#: (a packing recorded at σ3 overlaps by well under 1 %; more means duplicated or wrong grains)
+MAX_FILE_OVERLAP = 0.05
+MAX_FILE_BYTES = 256 << 20
+COLUMNS = ("x", "y", "z", "diameter")
+
+
+def _numbers(path: Path, frame: pd.DataFrame) -> pd.DataFrame:
+    """The four columns as finite floats; PackingError naming the first bad cell otherwise."""
+    out = {}
+    for name in COLUMNS:
+        values = pd.to_numeric(frame[name], errors="coerce")
+        bad = ~np.isfinite(values.to_numpy(dtype=float))
+        if bad.any():
+            row = int(np.argmax(bad))
+            raise PackingError(f"{path}: line {row + 2}, column {name}: {shown(frame[name].iloc[row])} is not a "
+                               "finite number; allowed: numbers in m")
+        out[name] = values.astype(float)
+    return pd.DataFrame(out)
+
+
+def check_overlaps(path: Path, frame: pd.DataFrame) -> None:
+    """PackingError if two grains overlap by more than MAX_FILE_OVERLAP of the smaller diameter."""
+    from scipy.spatial import cKDTree
+
+    xyz, d = frame[["x", "y", "z"]].to_numpy(), frame["diameter"].to_numpy()
+    pairs = cKDTree(xyz).query_pairs(r=float(d.max()), output_type="ndarray")
+    if len(pairs) == 0:
+        return
+    i, j = pairs[:, 0], pairs[:, 1]
+    overlap = (d[i] + d[j]) / 2 - np.linalg.norm(xyz[i] - xyz[j], axis=1)
+    fraction = overlap / np.minimum(d[i], d[j])
+    worst = int(np.argmax(fraction))
+    if fraction[worst] > MAX_FILE_OVERLAP:
+        a, b = sorted((int(i[worst]), int(j[worst])))
+        raise PackingError(f"{path}: grains on lines {a + 2} and {b + 2} overlap by {100 * fraction[worst]:.3g} % of "
+                           f"a diameter; allowed: at most {100 * MAX_FILE_OVERLAP:g} % (repeated or misplaced grains?)")
+
+
 def read_packing_csv(path: Path, cyl_radius: float, height: float) -> pd.DataFrame:
-    """Read a packing CSV (x, y, z, diameter in m) and check it fits the sample cylinder."""
-    frame = pd.read_csv(path)
-    missing = {"x", "y", "z", "diameter"} - set(frame.columns)
+    """Read a packing CSV (x, y, z, diameter in m) and check it: numbers, sizes, grains inside
+    the sample cylinder, no grains overlapping by more than MAX_FILE_OVERLAP."""
+    from .spec import MAX_PARTICLES
+
+    path = Path(path)
+    try:
+        if path.stat().st_size > MAX_FILE_BYTES:
+            raise PackingError(f"{path}: {path.stat().st_size} bytes; allowed: at most {MAX_FILE_BYTES}")
+        text = path.read_bytes().decode("utf-8-sig")
+        frame = pd.read_csv(io.StringIO(text), dtype=str, skipinitialspace=True)
+    except UnicodeDecodeError as exc:
+        raise PackingError(f"{path}: not UTF-8 text (byte at offset {exc.start}); allowed: a CSV file "
+                           "with columns x, y, z, diameter in m") from None
+    except pd.errors.EmptyDataError:
+        raise PackingError(f"{path}: empty; allowed: a header x, y, z, diameter and one row per grain") from None
+    except (pd.errors.ParserError, csv.Error, ValueError) as exc:
+        raise PackingError(f"{path}: not a CSV table ({shown(str(exc).splitlines()[0] if str(exc) else exc)})") from None
+    except OSError as exc:
+        raise PackingError(f"{path}: cannot be read ({exc.strerror})") from None
+    frame.columns = [str(c).strip() for c in frame.columns]
+    missing = set(COLUMNS) - set(frame.columns)
     if missing:
         raise PackingError(f"{path}: missing columns {sorted(missing)} (need x, y, z, diameter in m)")
-    if len(frame) == 0 or frame[["x", "y", "z", "diameter"]].isna().any().any():
-        raise PackingError(f"{path}: empty packing or missing values")
-    if (frame["diameter"] <= 0).any():
-        raise PackingError(f"{path}: diameters must be > 0")
-    r = frame["diameter"] / 2
+    if len(frame) == 0:
+        raise PackingError(f"{path}: no grains; allowed: one row per grain after the header")
+    if len(frame) > MAX_PARTICLES:
+        raise PackingError(f"{path}: {len(frame)} grains; allowed: at most {MAX_PARTICLES:,}")
+    frame = _numbers(path, frame)
+    d = frame["diameter"]
+    small, large = d < DIAMETER_RANGE[0], d > DIAMETER_RANGE[1]
+    if (small | large).any():
+        row = int(np.argmax((small | large).to_numpy()))
+        raise PackingError(f"{path}: line {row + 2}, column diameter: {d.iloc[row]:g} m; allowed: "
+                           f"{DIAMETER_RANGE[0]:g} to {DIAMETER_RANGE[1]:g} m")
+    r = d / 2
     rho = np.hypot(frame["x"], frame["y"])
     tol = 0.5 * r
     if ((rho + r > cyl_radius + tol) | (frame["z"] - r < -tol) | (frame["z"] + r > height + tol)).any():
         raise PackingError(f"{path}: grains lie outside the sample cylinder "
                            f"(radius {cyl_radius:g} m, height {height:g} m, base at z = 0)")
-    return frame[["x", "y", "z", "diameter"]].astype(float)
+    check_overlaps(path, frame)
+    return frame

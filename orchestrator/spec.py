@@ -13,6 +13,8 @@ from typing import Annotated, Literal, Optional, Union
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from .errors import shown
+
 Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
 Fraction01 = Annotated[float, Field(gt=0, lt=1, allow_inf_nan=False)]
@@ -21,11 +23,21 @@ PoissonRatio = Annotated[float, Field(gt=-1, lt=0.5, allow_inf_nan=False)]
 SafeName = Annotated[str, Field(pattern=r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$")]
 
 FRACTION_SUM_TOLERANCE = 1e-6
+#: the most grains a sample may have (given as particles.count or implied by a porosity)
+MAX_PARTICLES = 2_000_000
+# Physical ranges (docs/security.md says why): values outside them are typos or wrong units.
+Density = Annotated[float, Field(ge=10, le=25_000, allow_inf_nan=False)]  # kg/m³: EPS beads .. osmium
+Diameter = Annotated[float, Field(ge=1e-6, le=1.0, allow_inf_nan=False)]  # m: fine powders .. boulders
+Stiffness = Annotated[float, Field(gt=0, le=1e12, allow_inf_nan=False)]  # N/m
+Modulus = Annotated[float, Field(ge=1e3, le=2e12, allow_inf_nan=False)]  # Pa: soft gels .. diamond
+Pressure = Annotated[float, Field(ge=1, le=1e9, allow_inf_nan=False)]  # Pa: 1 Pa .. 1 GPa (grain crushing)
+Length = Annotated[float, Field(ge=1e-6, le=100.0, allow_inf_nan=False)]  # m
+FIELD_SEPARATOR = "\x1f"  # between the key, the value and the rule in a cross-field error
 
 
 def fail(key: str, value: object, allowed: str) -> None:
     """Raise a cross-field validation error for ``key`` (relative to the model)."""
-    raise ValueError(f"@{key}|{value!r}|{allowed}")
+    raise ValueError(f"@{key}{FIELD_SEPARATOR}{shown(value)}{FIELD_SEPARATOR}{allowed}")
 
 
 class Strict(BaseModel):
@@ -37,17 +49,17 @@ class Strict(BaseModel):
 class SizeClass(Strict):
     """One row of a size distribution: a diameter and its fraction."""
 
-    diameter: Positive
+    diameter: Diameter
     fraction: Annotated[float, Field(gt=0, le=1, allow_inf_nan=False)]
 
 
 class Particles(Strict):
     """The grains: density, size distribution and how many."""
 
-    density: Positive
+    density: Density
     psd: Annotated[list[SizeClass], Field(min_length=1, max_length=16)]
     fraction_basis: Literal["number", "mass"] = "number"
-    count: Optional[Annotated[int, Field(gt=0, le=2_000_000)]] = None
+    count: Optional[Annotated[int, Field(gt=0, le=MAX_PARTICLES)]] = None
     porosity: Optional[Fraction01] = None
 
     @model_validator(mode="after")
@@ -102,9 +114,9 @@ class Damping(Strict):
 class WallContact(Strict):
     """Grain-wall contacts (platens and lateral wall). Seed 000 Table 2: frictionless."""
 
-    kn: Optional[Positive] = None
-    ks: Optional[Positive] = None
-    youngs_modulus: Optional[Positive] = None
+    kn: Optional[Stiffness] = None
+    ks: Optional[Stiffness] = None
+    youngs_modulus: Optional[Modulus] = None
     poisson_ratio: Optional[PoissonRatio] = None
     friction: NonNegative = 0.0
     #: Friction of the grains on the two platens (end-platen friction, LIGGGHTS only so far);
@@ -116,9 +128,9 @@ class Contact(Strict):
     """Grain-grain contact law."""
 
     law: Literal["linear", "hertz"]
-    kn: Optional[Positive] = None
-    ks: Optional[Positive] = None
-    youngs_modulus: Optional[Positive] = None
+    kn: Optional[Stiffness] = None
+    ks: Optional[Stiffness] = None
+    youngs_modulus: Optional[Modulus] = None
     poisson_ratio: Optional[PoissonRatio] = None
     friction: NonNegative
     damping: Damping = Damping(ratio=0.1)
@@ -164,8 +176,8 @@ class Generation(Strict):
 class Sample(Strict):
     """Cylindrical sample geometry (m)."""
 
-    diameter: Positive
-    height: Positive
+    diameter: Length
+    height: Length
     generation: Generation = Generation()
 
 
@@ -173,9 +185,9 @@ class LameWall(Strict):
     """Rigid cylindrical wall whose radius follows the Lamé thick-cylinder law (seed 004)."""
 
     type: Literal["lame_wall"]
-    youngs_modulus: Positive
+    youngs_modulus: Modulus
     poisson_ratio: PoissonRatio
-    thickness: Positive
+    thickness: Length
     relaxation: Annotated[float, Field(gt=0, le=1)] = 0.5
     max_speed: Positive = 0.05
     #: Physical time between two servo updates of the wall and platens (s). None: ten critical
@@ -214,10 +226,10 @@ Boundary = Annotated[Union[LameWall, Membrane], Field(discriminator="type")]
 class Isotropic(Strict):
     """Servo-controlled isotropic compression to σ3."""
 
-    sigma3: Positive
+    sigma3: Pressure
     tolerance: Annotated[float, Field(gt=0, lt=0.5)] = 0.02
     max_unbalanced: Annotated[float, Field(gt=0, lt=1)] = 0.02
-    max_steps: Annotated[int, Field(gt=0)] = 2_000_000
+    max_steps: Annotated[int, Field(gt=0, le=2_000_000_000)] = 2_000_000
 
 
 class UnloadReload(Strict):

@@ -4,59 +4,64 @@ from __future__ import annotations
 
 import hashlib
 import json
-import re
+import math
 from pathlib import Path
 from typing import Any
 
 import yaml
 from pydantic import BaseModel, ValidationError
 
-from .errors import SpecError
-from .spec import Spec
+from . import yaml12
+from .errors import SpecError, printable, shown
+from .spec import FIELD_SEPARATOR, Spec
 
 
 
-class _StrictLoader(yaml.SafeLoader):
-    """SafeLoader that rejects duplicate keys and reads ``1e7`` as a float (YAML 1.2 style)."""
+def _models_in(annotation: Any) -> list[type[BaseModel]]:
+    """The model classes an annotation may hold (through Optional, Union, Annotated, list)."""
+    found, stack = [], [annotation]
+    while stack:
+        item = stack.pop(0)
+        if isinstance(item, type) and issubclass(item, BaseModel):
+            found.append(item)
+        stack.extend(getattr(item, "__args__", ()) or ())
+        stack.extend(getattr(item, "__origin__", None) and [item.__origin__] or [])
+    return list(dict.fromkeys(found))
 
 
-def _construct_mapping(loader: _StrictLoader, node: yaml.MappingNode) -> dict[Any, Any]:
-    mapping: dict[Any, Any] = {}
-    for key_node, value_node in node.value:
-        key = loader.construct_object(key_node)
-        if key in mapping:
-            raise yaml.constructor.ConstructorError(
-                None, None, f"duplicate key {key!r}", key_node.start_mark)
-        mapping[key] = loader.construct_object(value_node, deep=True)
-    return mapping
-
-
-_StrictLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
-_StrictLoader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(r"^[-+]?(?:\d+\.\d*|\.\d+|\d+)[eE][-+]?\d+$"),
-    list("-+0123456789."),
-)
+def _tag_of(model: type[BaseModel]) -> Any:
+    field = model.model_fields.get("type")
+    args = getattr(field.annotation, "__args__", ()) if field else ()
+    return args[0] if len(args) == 1 else None
 
 
 def _model_at(loc: tuple[Any, ...]) -> type[BaseModel] | None:
-    """The model class that owns the last key of ``loc`` (for listing allowed keys)."""
+    """The model class that owns the last key of ``loc`` (pydantic's raw location, in which a
+    discriminated union adds its tag, e.g. boundary.membrane.x)."""
     model: Any = Spec
-    for part in loc[:-1]:
-        if isinstance(part, int):
-            continue
-        field = model.model_fields.get(part) if isinstance(model, type) and issubclass(model, BaseModel) else None
+    parts = [p for p in loc[:-1] if not isinstance(p, int)]
+    i = 0
+    while i < len(parts):
+        field = model.model_fields.get(parts[i])
         if field is None:
             return None
-        annotation = field.annotation
-        args = [a for a in getattr(annotation, "__args__", ()) if isinstance(a, type)]
-        candidates = [annotation] + args
-        for arg in list(candidates):
-            candidates += [a for a in getattr(arg, "__args__", ()) if isinstance(a, type)]
-        model = next((c for c in candidates if isinstance(c, type) and issubclass(c, BaseModel)), None)
-        if model is None:
+        candidates = _models_in(field.annotation)
+        if not candidates:
             return None
+        model = candidates[0]
+        if len(candidates) > 1 and i + 1 < len(parts):
+            tagged = [c for c in candidates if _tag_of(c) == parts[i + 1]]
+            if tagged:
+                model, i = tagged[0], i + 1
+        i += 1
     return model
+
+
+def _union_tags(loc: tuple[Any, ...]) -> list[Any]:
+    """The ``type`` values a discriminated union at ``loc`` accepts."""
+    owner = _model_at(loc)
+    field = owner.model_fields.get(loc[-1]) if owner is not None and loc else None
+    return [_tag_of(m) for m in _models_in(field.annotation)] if field is not None else []
 
 
 def _dotted(loc: tuple[Any, ...]) -> str:
@@ -67,19 +72,26 @@ def _dotted(loc: tuple[Any, ...]) -> str:
 
 
 def _format_error(source: str, err: dict[str, Any]) -> str:
-    loc = tuple(p for p in err["loc"] if p not in ("lame_wall",))
+    loc = tuple(p for p in err["loc"] if p not in ("lame_wall", "membrane"))
     msg: str = err["msg"]
     value = err.get("input")
     if msg.startswith("Value error, @"):
-        key, shown, allowed = msg[len("Value error, @"):].split("|", 2)
-        return f"{source}: {_dotted(loc + tuple(key.split('.')))} = {shown}: allowed: {allowed}"
+        key, value_text, allowed = msg[len("Value error, @"):].split(FIELD_SEPARATOR, 2)
+        return printable(f"{source}: {_dotted(loc + tuple(key.split('.')))} = {value_text}: allowed: {allowed}")
     if err["type"] == "extra_forbidden":
-        model = _model_at(loc)
+        model = _model_at(err["loc"])
         allowed = ", ".join(model.model_fields) if model else "see the docs"
-        return f"{source}: {_dotted(loc)}: unknown key; allowed keys here: {allowed}"
+        return printable(f"{source}: {_dotted(loc)}: unknown key; allowed keys here: {allowed}")
     if err["type"] == "missing":
-        return f"{source}: {_dotted(loc)}: required key is missing"
-    return f"{source}: {_dotted(loc)} = {value!r}: {msg.removeprefix('Value error, ')}"
+        return printable(f"{source}: {_dotted(loc)}: required key is missing")
+    if err["type"] in ("union_tag_not_found", "union_tag_invalid"):
+        tags = ", ".join(repr(t) for t in _union_tags(err["loc"]))
+        if err["type"] == "union_tag_not_found":
+            return printable(f"{source}: {_dotted(loc)}.type: required key is missing; allowed: {tags}")
+        return printable(f"{source}: {_dotted(loc)}.type = {shown(err['ctx'].get('tag'))}: allowed: {tags}")
+    if isinstance(value, float) and math.isnan(value):
+        return printable(f"{source}: {_dotted(loc)} = nan: allowed: a number (NaN is not one)")
+    return printable(f"{source}: {_dotted(loc)} = {shown(value)}: {msg.removeprefix('Value error, ')}")
 
 
 def parse_spec(data: Any, source: str = "<spec>", base_dir: Path | None = None) -> Spec:
@@ -101,17 +113,43 @@ def parse_spec(data: Any, source: str = "<spec>", base_dir: Path | None = None) 
 
 
 def read_yaml(path: str | Path) -> Any:
-    """The data of a YAML file (duplicate keys rejected, ``1e7`` a float); SpecError otherwise."""
+    """The data of a YAML spec file: UTF-8 text, YAML 1.2 scalars, duplicate keys, merge keys and
+    oversized or over-aliased documents refused (:mod:`orchestrator.yaml12`); SpecError otherwise."""
     path = Path(path)
     if not path.is_file():
-        raise SpecError([f"{path}: (file): no such file"])
+        raise SpecError([printable(f"{path}: (file): no such file")])
     try:
-        return yaml.load(path.read_text(), Loader=_StrictLoader)  # noqa: S506 (SafeLoader subclass)
+        size = path.stat().st_size
+        if size > yaml12.MAX_BYTES:
+            raise SpecError([printable(f"{path}: (file): {size} bytes: allowed: a spec of at most "
+                                       f"{yaml12.MAX_BYTES} bytes")])
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise SpecError([printable(f"{path}: (file): cannot be read: {exc.strerror}")]) from None
+    return load_yaml_text(decode_utf8(raw, str(path)), str(path))
+
+
+def decode_utf8(raw: bytes, source: str) -> str:
+    """UTF-8 text (a BOM allowed); SpecError naming the first bad byte otherwise."""
+    try:
+        return raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        kind = "UTF-16" if raw[:2] in (b"\xff\xfe", b"\xfe\xff") else "not UTF-8"
+        raise SpecError([printable(f"{source}: (file): {kind} text (byte 0x{raw[exc.start]:02x} at offset "
+                                   f"{exc.start}): allowed: a UTF-8 text file")]) from None
+
+
+def load_yaml_text(text: str, source: str) -> Any:
+    """The data of YAML text (see :func:`read_yaml`), or SpecError with one line."""
+    try:
+        return yaml12.load(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}" if mark else ""
         problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        raise SpecError([f"{path}: (yaml){where}: {problem}"]) from None
+        raise SpecError([printable(f"{source}: (yaml){where}: {problem}")]) from None
+    except (RecursionError, MemoryError, ValueError) as exc:  # defensive: the limits should come first
+        raise SpecError([printable(f"{source}: (yaml): {type(exc).__name__}: {shown(str(exc))}")]) from None
 
 
 def load_spec(path: str | Path) -> Spec:

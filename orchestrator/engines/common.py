@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -39,13 +40,23 @@ def prepare(spec: Spec) -> tuple[Plan, PreparedPacking]:
         return plan, PreparedPacking(frame[["x", "y", "z"]].to_numpy(), diameters, type_id, 1.0)
 
     plan = make_plan(spec)
-    rng = np.random.default_rng(spec.seed)
-    diameters = np.concatenate([np.full(t.count, t.diameter) for t in plan.sizes])
-    type_id = np.concatenate([np.full(t.count, t.type_id) for t in plan.sizes])
+    sizes = tuple((t.diameter, t.count, t.type_id) for t in plan.sizes)
+    xyz, diameters, type_id = _placed(spec.seed, sizes, plan.initial_scale, plan.radius0, plan.column_height)
+    return plan, PreparedPacking(xyz, diameters, type_id, plan.initial_scale)
+
+
+@lru_cache(maxsize=8)
+def _placed(seed: int, sizes: tuple[tuple[float, int, int], ...], scale: float, radius: float,
+            column_height: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The random loose packing of these grains (deterministic; cached, because the members of a
+    series and the checks of ctt validate place the same grains again). Arrays are read-only."""
+    rng = np.random.default_rng(seed)
+    diameters = np.concatenate([np.full(count, d) for d, count, _ in sizes])
+    type_id = np.concatenate([np.full(count, t) for _, count, t in sizes])
     order = rng.permutation(len(diameters))
     diameters, type_id = diameters[order], type_id[order]
-    scale = plan.initial_scale
-    radius = plan.radius0
-    xyz = place_random(diameters * scale / 2, radius, 0.0, plan.column_height, rng)
-    return plan, PreparedPacking(xyz, diameters, type_id, scale)
+    xyz = place_random(diameters * scale / 2, radius, 0.0, column_height, rng)
+    for array in (xyz, diameters, type_id):
+        array.flags.writeable = False
+    return xyz, diameters, type_id
 

@@ -144,11 +144,29 @@ def read_contact_forces(run_dir: Path, n_particles: int | None = None) -> pd.Dat
     return frame[["step", *FORCE_COLUMNS]].rename(columns=FORCE_COLUMNS).reset_index(drop=True)
 
 
+PLAN_KEYS = ("sizes", "timestep", "n_particles", "sigma3", "d_mean", "m_mean")
+
+
+def read_plan(run_dir: Path) -> dict:
+    """plan.json of a run directory, checked for the keys the parser needs (ParseError otherwise)."""
+    path = Path(run_dir) / "plan.json"
+    try:
+        plan = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise ParseError(f"{path}: missing: not a ctt run directory?") from None
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        raise ParseError(f"{path}: unreadable ({type(exc).__name__}): the run directory is damaged") from None
+    missing = [key for key in PLAN_KEYS if not isinstance(plan, dict) or key not in plan]
+    if missing:
+        raise ParseError(f"{path}: lacks {', '.join(missing)}: the run directory is damaged")
+    return plan
+
+
 def parse_run(run_dir: Path) -> pd.DataFrame:
     """The canonical table of a LIGGGHTS run directory (isotropic rows, then shear rows)."""
     from .membrane import equal_volume_radii, has_membrane, membrane_forces
 
-    plan = json.loads((run_dir / "plan.json").read_text())
+    plan = read_plan(run_dir)
     h0, r0 = shear_reference(run_dir)
     shear = read_raw_table(run_dir / "table_shear.txt")
     if has_membrane(run_dir) and len(shear):
