@@ -13,6 +13,7 @@ import re
 import signal
 import shutil
 import subprocess
+import tempfile
 import threading
 import time
 from dataclasses import dataclass
@@ -109,8 +110,10 @@ def solver_version(engine: str) -> str:
     flag = "-h" if engine == "liggghts" else "--version"
     env = {**dict(SINGLE_PROCESS_MPI_ENV), **os.environ} if engine == "liggghts" else None
     try:
-        out = subprocess.run([find_binary(engine), flag], capture_output=True, text=True, timeout=60,
-                             env=env).stdout
+        # in a scratch directory: `liggghts -h` writes a log.liggghts where it runs
+        with tempfile.TemporaryDirectory(prefix="ctt-version-") as scratch:
+            out = subprocess.run([find_binary(engine), flag], capture_output=True, text=True, timeout=60,
+                                 env=env, cwd=scratch, stdin=subprocess.DEVNULL).stdout
     except (OSError, subprocess.TimeoutExpired, SolverNotFound):
         return "unknown"
     match = re.search(r"LIGGGHTS \(Version ([^)]*)\)", out) or re.search(r"Yade version: (\S+)", out)
