@@ -135,10 +135,11 @@ class ProgressBar:
             progress = self.reader.read()
             if progress.stage != self.stage:
                 self.stage = progress.stage
+                self.bar.set_description_str(f"{self.name}: {self.stage}", refresh=False)
                 if self.stage == "shear":  # the time estimate counts shear only
                     self.bar.bar_format = SHEAR_FORMAT
+                    self.bar.set_postfix_str("", refresh=False)
                     self.bar.reset(total=self.total)
-                self.bar.set_description_str(f"{self.name}: {self.stage}", refresh=False)
             if self.stage == "shear" and progress.eps_a is not None:
                 value = min(self.total, max(0.0, round(100 * progress.eps_a, 4)))
                 if value > self.bar.n:

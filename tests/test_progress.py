@@ -89,4 +89,5 @@ def test_the_bar_names_the_stage_and_shows_the_strain(tmp_path, capsys):
     bar.close()
     drawn = capsys.readouterr().err
     assert "smoke: generation" in drawn and "smoke: shear" in drawn
+    assert "generation εa" not in drawn  # the strain is drawn under the shear stage's name only
     assert "εa  1.67 of 10.00 %" in drawn
