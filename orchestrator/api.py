@@ -91,7 +91,7 @@ def result_warnings(summary: dict) -> list[str]:
     if invaded:
         out.append(f"CTT_WARNING membrane: up to {invaded} free membrane spheres sank more than one grain diameter "
                    "into the sample (the bonded lattice opened under the cell pressure: stiffer bonds, smaller "
-                   "membrane spheres or a lower sigma3; README, flexible membrane)")
+                   "membrane spheres or a lower sigma3; docs/method.md, flexible membrane)")
     return out
 
 

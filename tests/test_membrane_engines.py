@@ -97,7 +97,7 @@ def test_no_grain_leaves_the_membrane_and_no_bond_breaks(membrane_run):
     assert table["eps_a"].max() > 0.14  # sheared to 15 %
     assert (table["broken_bonds"] == 0).all()
     # nor does the membrane sink into the sample: no free sphere more than a grain diameter inside
-    # (it does on this sample at sigma3 = 360 kPa in LIGGGHTS, beyond 10 % strain: README)
+    # (it does on this sample at sigma3 = 360 kPa in LIGGGHTS, beyond 10 % strain: docs/method.md)
     assert (table["invaded_spheres"] == 0).all()
     assert json.loads((membrane_run.path / "summary.json").read_text())["membrane_invaded_spheres_max"] == 0
 
@@ -113,7 +113,7 @@ def test_membrane_bulges_and_transmits_the_cell_pressure(membrane_run):
     assert middle > last.iloc[1]["radius"] and middle > last.iloc[-2]["radius"]  # barrel shape
     # the pressure the free membrane transmits to the grains: within 5 % of sigma3 in LIGGGHTS; YADE's
     # lattice (shear springs: 1.5 times stiffer in-plane) adds a little more hoop tension as it
-    # bulges (measured 1.046 and 1.052 sigma3; README)
+    # bulges (measured 1.046 and 1.052 sigma3; docs/method.md)
     own = pd.read_csv(membrane_run.path / "membrane.csv")
     engine = json.loads((membrane_run.path / "status.json").read_text())["engine"]
     tolerance = {"liggghts": 0.05, "yade": 0.08}[engine]
