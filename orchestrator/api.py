@@ -95,7 +95,7 @@ def result_warnings(summary: dict) -> list[str]:
     return out
 
 
-def finish(run: RunDir) -> tuple[pd.DataFrame, dict]:
+def finish(run: RunDir, stdout: Optional[str] = None) -> tuple[pd.DataFrame, dict]:
     """Parse a run directory and write results.csv, summary.json and plot.png.
 
     Raises ParseError (and writes nothing) when the run has no shear rows to summarize, so a
@@ -110,7 +110,7 @@ def finish(run: RunDir) -> tuple[pd.DataFrame, dict]:
         raise ParseError(f"{run.path}: cannot be summarized: {type(exc).__name__}: {shown(str(exc))}") from None
     if "error" in summary:
         raise ParseError(f"{run.path}: {summary['error']}: the test did not reach the shear stage")
-    summary.update(analysis.completion(table, _target_strain(run), _shear_done(run)))
+    summary.update(analysis.completion(table, _target_strain(run), _shear_done(run, stdout)))
     from .parsing.membrane import has_membrane, membrane_profiles, membrane_summary, membrane_table
 
     outputs: dict[str, str | bytes] = {"results.csv": table.to_csv(index=False)}
@@ -134,13 +134,15 @@ def _target_strain(run: RunDir) -> float:
         raise ParseError(f"{run.path / 'spec.yaml'}: unreadable ({exc}): not a ctt run directory?") from None
 
 
-def _shear_done(run: RunDir) -> bool:
-    """Whether the solver printed the end of its shear stage (both engines print ``CTT_DONE``)."""
-    try:
-        text = (run.path / "stdout.txt").read_text(errors="replace")
-    except OSError:
-        return False
-    return any(line.startswith("CTT_DONE") for line in text.splitlines())
+def _shear_done(run: RunDir, stdout: Optional[str] = None) -> bool:
+    """Whether the solver printed the end of its shear stage (both engines print ``CTT_DONE``);
+    ``stdout``: its text if the caller has read it already."""
+    if stdout is None:
+        try:
+            stdout = (run.path / "stdout.txt").read_text(errors="replace")
+        except OSError:
+            return False
+    return any(line.startswith("CTT_DONE") for line in stdout.splitlines())
 
 
 def _say(line: str) -> None:
@@ -222,12 +224,12 @@ def _run_locked(run: RunDir, spec: Spec, rendered: Rendered, command: SolverComm
         wall_start = time.perf_counter()
         solver_seconds = execute(run, command, timeout, on_poll=poll)
         close()
+        stdout = (run.path / "stdout.txt").read_text(errors="replace")
         try:
-            _, summary = finish(run)
+            _, summary = finish(run, stdout)
         except CttError as exc:
             run.write_status(state="failed", reason=f"parsing failed: {exc}")
             raise
-        stdout = (run.path / "stdout.txt").read_text(errors="replace")
         # the version the solver printed as it started (asking it again would cost a second launch)
         version = version_from_output(spec.engine, stdout) or solver_version(spec.engine)
         warnings = [line.strip() for line in stdout.splitlines() if line.startswith(("CTT_WARNING", "WARNING"))]

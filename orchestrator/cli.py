@@ -9,8 +9,8 @@ import sys
 from pathlib import Path
 
 from . import cli_types as T
-from .errors import CttError, SpecError, printable
-from .runner import Terminated, sigterm_stops_solvers
+from .errors import CttError, SpecError, WriteFailed, printable
+from .runner import Terminated, describe_failure, sigterm_stops_solvers
 
 
 def _cmd_validate(args: argparse.Namespace) -> int:
@@ -334,9 +334,8 @@ def main(argv: list[str] | None = None) -> int:
         print(printable(f"ctt: error: {exc}"), file=sys.stderr)
         return exc.exit_code
     except OSError as exc:  # a write outside a run (a report, a series record): one line, no traceback
-        where = f": {exc.filename}" if exc.filename else ""
-        print(printable(f"ctt: error: {exc.strerror or exc}{where}"), file=sys.stderr)
-        return 7
+        print(printable(f"ctt: error: {describe_failure(exc)}"), file=sys.stderr)
+        return WriteFailed.exit_code
     except KeyboardInterrupt as stop:  # the running solver was stopped and its status says why
         terminated = isinstance(stop, Terminated)
         with contextlib.suppress(OSError, ValueError):  # after SIGHUP the terminal may be gone

@@ -19,26 +19,25 @@ def _number(text: str, kind: type) -> float:
     return value
 
 
-def positive(kind: type = float, what: str = "a number") -> Callable[[str], float]:
-    """A finite number > 0 (``kind`` int: a whole number >= 1)."""
+def at_least(low: float, strict: bool, kind: type = float, what: str = "a number") -> Callable[[str], float]:
+    """A finite number above ``low`` (``strict``) or at least ``low``, of type ``kind``."""
     def convert(text: str) -> float:
         value = _number(text, kind)
-        if value <= 0:
-            raise argparse.ArgumentTypeError(f"{shown(text)}: allowed: {what} > 0")
+        if value < low or (strict and value == low):
+            raise argparse.ArgumentTypeError(f"{shown(text)}: allowed: {what} {'>' if strict else '>='} {low:g}")
         return value
-    convert.__name__ = f"positive {kind.__name__}"
+    convert.__name__ = f"{what} {'>' if strict else '>='} {low:g}"
     return convert
+
+
+def positive(kind: type = float, what: str = "a number") -> Callable[[str], float]:
+    """A finite number > 0."""
+    return at_least(0, True, kind, what)
 
 
 def non_negative(kind: type = float, what: str = "a number") -> Callable[[str], float]:
     """A finite number >= 0."""
-    def convert(text: str) -> float:
-        value = _number(text, kind)
-        if value < 0:
-            raise argparse.ArgumentTypeError(f"{shown(text)}: allowed: {what} >= 0")
-        return value
-    convert.__name__ = f"non-negative {kind.__name__}"
-    return convert
+    return at_least(0, False, kind, what)
 
 
 def finite(text: str) -> float:

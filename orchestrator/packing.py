@@ -12,9 +12,7 @@ import numpy as np
 import pandas as pd
 
 from .errors import shown
-from .spec import Spec
-
-DIAMETER_RANGE = (1e-6, 1.0)  # m, as spec.Diameter
+from .spec import DIAMETER_RANGE, Spec
 
 
 class PackingError(ValueError):
@@ -94,9 +92,9 @@ def place_random(radii: np.ndarray, cyl_radius: float, z_low: float, z_high: flo
     return xyz[inverse]
 
 
-#: the largest overlap of two grains of a packing file, as a fraction of the smaller diameter
-#: (a packing recorded at σ3 overlaps by well under 1 %; more means duplicated or wrong grains)
-MAX_FILE_OVERLAP = 0.05
+#: the largest overlap of two grains of a packing file, as a fraction of the smaller diameter: the
+#: recorded smoke packing (configs/packings/smoke_packing.csv) reaches 3.4 %; repeated grains 100 %
+MAX_FILE_OVERLAP = 0.10
 MAX_FILE_BYTES = 256 << 20
 COLUMNS = ("x", "y", "z", "diameter")
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 
 from .errors import SpecError, shown
+from .packing import particle_count
 from .spec import MAX_PARTICLES, Spec
 
 #: largest contact overlap at σ3 (as a fraction of the grain diameter) under which the linear and
@@ -41,25 +42,14 @@ def contact_overlap_fraction(spec: Spec) -> float:
     return delta / d
 
 
-def implied_particle_count(spec: Spec) -> int:
-    """The grain count a porosity target implies, N = (1 - n) V / mean grain volume."""
-    p, s = spec.particles, spec.sample
-    if p.count is not None:
-        return p.count
-    volume = math.pi / 4 * s.diameter**2 * s.height
-    return round((1 - p.porosity) * volume / p.mean_volume())  # type: ignore[operator]
-
-
 def check_spec(spec: Spec, source: str) -> None:
     """Refuse a spec whose values together make no meaningful test (one SpecError line)."""
     if spec.sample.generation.method != "file":
-        n = implied_particle_count(spec)
+        n = particle_count(spec)
         if n > MAX_PARTICLES:
             _fail(source, "particles.porosity", spec.particles.porosity,
                   f"a sample of at most {MAX_PARTICLES:,} grains (this size distribution, porosity and sample "
                   f"give {n:,}: larger grains or a smaller sample)")
-        if n < 1:
-            _fail(source, "particles.porosity", spec.particles.porosity, "a sample of at least one grain")
     d_max = max(row.diameter for row in spec.particles.psd)
     if spec.sample.height < MIN_GRAINS_ACROSS * d_max:
         _fail(source, "sample.height", spec.sample.height,

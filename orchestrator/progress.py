@@ -16,7 +16,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional
 
-TABLE_COLUMNS = 10  # step z_top z_bottom wall_radius force_top force_bottom force_radial contact_ends fsq ke
+from .parsing.liggghts import RAW_COLUMNS
+
+TABLE_COLUMNS = len(RAW_COLUMNS)  # the columns of the raw tables both engines write
 TABLES = {"isotropic": "table_isotropic.txt", "shear": "table_shear.txt"}
 TAIL_BYTES = 8192
 

@@ -61,11 +61,11 @@ def run_lock(run: RunDir, *, wait: bool = True, on_wait: Optional[Callable[[str]
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
                 break
             except BlockingIOError:
-                who = describe_holder(run)
                 if not wait:
-                    raise RunBusy(f"{run.path} is in use by {who}; wait for it to end") from None
+                    raise RunBusy(f"{run.path} is in use by {describe_holder(run)}; wait for it to end") from None
                 if not told and on_wait is not None:
-                    on_wait(f"ctt: {run.path} is in use by {who}; waiting for it to end (Ctrl-C stops waiting)")
+                    on_wait(f"ctt: {run.path} is in use by {describe_holder(run)}; waiting for it to end "
+                            "(Ctrl-C stops waiting)")
                     told = True
                 if should_stop is not None:
                     should_stop()

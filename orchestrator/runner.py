@@ -338,8 +338,9 @@ def execute(run: RunDir, command: SolverCommand, timeout: float,
         reason = f"expected outputs missing: {', '.join(missing)}"
     elif command.done_marker and not any(line.startswith(command.done_marker) for line in texts[0].splitlines()):
         reason = f"the solver exited before its last stage was done (no {command.done_marker} line in its output)"
-    if reason and disk_free(run.path) < MIN_FREE_BYTES:
-        reason += f"; the disk of the run directory is full ({disk_free(run.path)} bytes free)"
+    free = disk_free(run.path) if reason else None
+    if free is not None and free < MIN_FREE_BYTES:
+        reason += f"; the disk of the run directory is full ({free} bytes free)"
     if reason:
         run.write_status(state="failed", reason=reason, returncode=proc.returncode, solver_seconds=elapsed)
         raise SolverFailed(f"{command.engine} failed: {reason}", run.path)

@@ -27,7 +27,8 @@ FRACTION_SUM_TOLERANCE = 1e-6
 MAX_PARTICLES = 2_000_000
 # Physical ranges (docs/security.md says why): values outside them are typos or wrong units.
 Density = Annotated[float, Field(ge=10, le=25_000, allow_inf_nan=False)]  # kg/m³: EPS beads .. osmium
-Diameter = Annotated[float, Field(ge=1e-6, le=1.0, allow_inf_nan=False)]  # m: fine powders .. boulders
+DIAMETER_RANGE = (1e-6, 1.0)  # m: fine powders .. boulders (also for packing files)
+Diameter = Annotated[float, Field(ge=DIAMETER_RANGE[0], le=DIAMETER_RANGE[1], allow_inf_nan=False)]
 Stiffness = Annotated[float, Field(gt=0, le=1e12, allow_inf_nan=False)]  # N/m
 Modulus = Annotated[float, Field(ge=1e3, le=2e12, allow_inf_nan=False)]  # Pa: soft gels .. diamond
 Pressure = Annotated[float, Field(ge=1, le=1e9, allow_inf_nan=False)]  # Pa: 1 Pa .. 1 GPa (grain crushing)

@@ -24,8 +24,7 @@ def _models_in(annotation: Any) -> list[type[BaseModel]]:
         item = stack.pop(0)
         if isinstance(item, type) and issubclass(item, BaseModel):
             found.append(item)
-        stack.extend(getattr(item, "__args__", ()) or ())
-        stack.extend(getattr(item, "__origin__", None) and [item.__origin__] or [])
+        stack.extend(getattr(item, "__args__", ()))
     return list(dict.fromkeys(found))
 
 
