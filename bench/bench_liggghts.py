@@ -25,8 +25,8 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from orchestrator.api import run_spec  # noqa: E402
-from orchestrator.runner import liggghts_command  # noqa: E402
-from orchestrator.specio import load_spec  # noqa: E402
+from orchestrator.run.process import liggghts_command  # noqa: E402
+from orchestrator.spec.loading import load_spec  # noqa: E402
 
 PLAIN_DECK = """units si
 atom_style granular

@@ -28,9 +28,9 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from orchestrator.api import run_loaded  # noqa: E402
-from orchestrator.membrane_setup import membrane_setup  # noqa: E402
-from orchestrator.plan import make_plan  # noqa: E402
-from orchestrator.specio import load_spec, membrane_and_wall, parse_spec, rebuild, spec_to_dict  # noqa: E402
+from orchestrator.plan.membrane import membrane_setup  # noqa: E402
+from orchestrator.plan.build import make_plan  # noqa: E402
+from orchestrator.spec.loading import load_spec, membrane_and_wall, parse_spec, rebuild, spec_to_dict  # noqa: E402
 
 CONFIG = ROOT / "configs" / "smoke_membrane.yaml"
 SMOKE = ROOT / "configs" / "smoke.yaml"

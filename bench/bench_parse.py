@@ -22,7 +22,7 @@ import pandas as pd
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from orchestrator.parsing.dumps import read_dump  # noqa: E402
+from orchestrator.parse.dumps import read_dump  # noqa: E402
 
 COLUMNS = "id type x y z vx vy vz fx fy fz omegax omegay omegaz radius"
 ATOMS = 3000

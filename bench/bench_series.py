@@ -21,8 +21,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from orchestrator.report import build_report  # noqa: E402
-from orchestrator.series import load_series, run_series  # noqa: E402
+from orchestrator.report.series_report import build_report  # noqa: E402
+from orchestrator.series.sweep import load_series, run_series  # noqa: E402
 
 SIGMA3 = [60e3, 100e3, 140e3]
 

@@ -24,8 +24,8 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from orchestrator.api import run_spec  # noqa: E402
-from orchestrator.parsing.dumps import read_dump  # noqa: E402
-from orchestrator.runner import find_binary  # noqa: E402
+from orchestrator.parse.dumps import read_dump  # noqa: E402
+from orchestrator.run.process import find_binary  # noqa: E402
 
 PLAIN = r'''
 import json, math

@@ -26,7 +26,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from orchestrator.api import render_spec, run_loaded  # noqa: E402
-from orchestrator.specio import merge, load_spec, parse_spec, spec_to_dict  # noqa: E402
+from orchestrator.spec.loading import merge, load_spec, parse_spec, spec_to_dict  # noqa: E402
 
 CONFIG = ROOT / "configs" / "smoke_membrane.yaml"
 

@@ -29,7 +29,7 @@ sys.path.insert(0, str(ROOT / "bench"))
 
 from bench_membrane import CONFIG, same_packing_pair  # noqa: E402
 from orchestrator.api import run_loaded  # noqa: E402
-from orchestrator.specio import load_spec, rebuild  # noqa: E402
+from orchestrator.spec.loading import load_spec, rebuild  # noqa: E402
 
 KEYS = ("youngs_modulus_initial", "youngs_modulus_e50", "peak_q", "q_at_5pct")
 

@@ -25,12 +25,12 @@ import pandas as pd
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from orchestrator.analysis import summarize  # noqa: E402
+from orchestrator.analysis.curves import summarize  # noqa: E402
 from orchestrator.api import render_spec, with_engine  # noqa: E402
-from orchestrator.parsing.liggghts import parse_run  # noqa: E402
-from orchestrator.rundir import RunDir  # noqa: E402
-from orchestrator.runner import execute, yade_command  # noqa: E402
-from orchestrator.specio import load_spec, spec_to_dict  # noqa: E402
+from orchestrator.parse.table import parse_run  # noqa: E402
+from orchestrator.run.rundir import RunDir  # noqa: E402
+from orchestrator.run.process import execute, yade_command  # noqa: E402
+from orchestrator.spec.loading import load_spec, spec_to_dict  # noqa: E402
 
 CONFIG = ROOT / "configs" / "cross_engine.yaml"
 VARIANTS = {"viscous": None, "local 0.2": 0.2, "local 0.4": 0.4}

@@ -15,21 +15,24 @@ from typing import Callable, Optional
 import pandas as pd
 import yaml
 
-from . import analysis, plausibility, plots
-from .engines import liggghts, yade
-from .engines.common import prepare
-from .errors import CttError, ParseError, SpecError, WriteFailed, printable, shown
-from .packing import PackingError
-from .parsing.liggghts import parse_run
-from .rundir import RunDir, run_dir_for
-from .runlock import recover_interrupted, run_lock
-from .runner import (SolverCommand, check_stop, describe_failure, execute, liggghts_command, solver_version, version_from_output,
+from orchestrator.analysis import curves as analysis
+from orchestrator.plan import plausibility
+from orchestrator.report import plots
+from orchestrator.engines.liggghts import render as liggghts
+from orchestrator.engines.yade import render as yade
+from orchestrator.plan.prepare import prepare
+from orchestrator.core.errors import CttError, ParseError, SpecError, WriteFailed, printable, shown
+from orchestrator.plan.packing import PackingError
+from orchestrator.parse.table import parse_run
+from orchestrator.run.rundir import RunDir, run_dir_for
+from orchestrator.run.lock import recover_interrupted, run_lock
+from orchestrator.run.process import (SolverCommand, check_stop, describe_failure, execute, liggghts_command, solver_version, version_from_output,
                      yade_command)
-from .jsondata import json_safe
-from .membrane_setup import membrane_setup
-from .spec import Spec
-from .templating import template_source
-from .specio import merge, load_spec, parse_spec, spec_hash, spec_to_dict
+from orchestrator.core.jsondata import json_safe
+from orchestrator.plan.membrane import membrane_setup
+from orchestrator.spec.model import Spec
+from orchestrator.core.templating import template_source
+from orchestrator.spec.loading import merge, load_spec, parse_spec, spec_hash, spec_to_dict
 
 DEFAULT_TIMEOUT = 6 * 3600.0
 
@@ -111,7 +114,7 @@ def finish(run: RunDir, stdout: Optional[str] = None) -> tuple[pd.DataFrame, dic
     if "error" in summary:
         raise ParseError(f"{run.path}: {summary['error']}: the test did not reach the shear stage")
     summary.update(analysis.completion(table, _target_strain(run), _shear_done(run, stdout)))
-    from .parsing.membrane import has_membrane, membrane_profiles, membrane_summary, membrane_table
+    from orchestrator.parse.membrane import has_membrane, membrane_profiles, membrane_summary, membrane_table
 
     outputs: dict[str, str | bytes] = {"results.csv": table.to_csv(index=False)}
     if has_membrane(run.path):
@@ -156,7 +159,7 @@ def _say(line: str) -> None:
 def _progress_callback(run: RunDir, target: float, quiet: bool) -> tuple[Optional[Callable[[], None]], Callable[[], None]]:
     if quiet:
         return None, lambda: None
-    from .progress import ProgressBar
+    from orchestrator.run.progress import ProgressBar
 
     bar = ProgressBar(run.path.name, target, run.path)
     return bar.poll, bar.close

@@ -8,7 +8,7 @@ from typing import Optional
 import numpy as np
 
 from orchestrator.diagnose.observation import Curve
-from orchestrator.measured import MeasuredData
+from orchestrator.analysis.measured import MeasuredData
 
 
 def peaked_curve(q_peak: float = 150e3, eps_peak: float = 0.03, c: float = 0.2, d: float = 4.0,

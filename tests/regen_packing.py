@@ -15,7 +15,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from orchestrator.api import run_spec  # noqa: E402
-from orchestrator.parsing.dumps import read_dump  # noqa: E402
+from orchestrator.parse.dumps import read_dump  # noqa: E402
 
 OUT = ROOT / "configs" / "packings" / "smoke_packing.csv"
 

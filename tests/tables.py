@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from orchestrator.parsing.liggghts import CANONICAL_COLUMNS
+from orchestrator.parse.table import CANONICAL_COLUMNS
 
 
 def canonical_from(iso: pd.DataFrame, shear: pd.DataFrame, step_every: int = 10) -> pd.DataFrame:

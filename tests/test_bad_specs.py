@@ -20,8 +20,8 @@ from pathlib import Path
 
 import pytest
 
-from orchestrator.errors import SpecError
-from orchestrator.specio import load_spec
+from orchestrator.core.errors import SpecError
+from orchestrator.spec.loading import load_spec
 
 TESTS_DIR = Path(__file__).resolve().parent
 ROOT = TESTS_DIR.parent
@@ -77,7 +77,7 @@ EXPECTED_KEY = {
     "zero_height.yaml": "sample.height",
 }
 
-# Defects the current orchestrator/spec.py does NOT catch: pydantic runs in lax mode
+# Defects the current orchestrator/spec/model.py does NOT catch: pydantic runs in lax mode
 # (Strict.model_config has strict=False), so a quoted number or a boolean is coerced to a
 # number although the Strict docstring promises "no type coercion from str". Strict xfail:
 # once spec.py is fixed these XPASS and fail, and the entry should be removed from here.
@@ -108,7 +108,7 @@ def _cli_env(tmp_path: Path) -> dict[str, str]:
 
 def _ctt(args: list[str], tmp_path: Path) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
-        [sys.executable, "-m", "orchestrator.cli", *args],
+        [sys.executable, "-m", "orchestrator.cli.main", *args],
         cwd=ROOT, env=_cli_env(tmp_path), capture_output=True, text=True, timeout=120,
     )
 

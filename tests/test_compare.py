@@ -12,11 +12,11 @@ import pandas as pd
 import pytest
 import yaml
 
-from orchestrator.cli import main
-from orchestrator.compare import MISFIT_COLUMNS, build_report, load_runs, misfit
-from orchestrator.errors import SpecError
-from orchestrator.measured import MeasuredData, MeasuredDataError, read_measured
-from orchestrator.parsing.liggghts import CANONICAL_COLUMNS
+from orchestrator.cli.main import main
+from orchestrator.report.compare import MISFIT_COLUMNS, build_report, load_runs, misfit
+from orchestrator.core.errors import SpecError
+from orchestrator.analysis.measured import MeasuredData, MeasuredDataError, read_measured
+from orchestrator.parse.table import CANONICAL_COLUMNS
 
 from .conftest import SMOKE, needs_liggghts
 

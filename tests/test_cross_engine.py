@@ -10,7 +10,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from orchestrator.analysis import summarize
+from orchestrator.analysis.curves import summarize
 
 from .conftest import ROOT, needs_liggghts, needs_yade
 
@@ -51,7 +51,7 @@ def test_engines_agree_on_moduli_strength_and_dilatancy(both_runs):
 
 
 def test_compare_report_numbers_equal_the_tables(both_runs, tmp_path):
-    from orchestrator.compare import build_report
+    from orchestrator.report.compare import build_report
 
     runs = [both_runs["liggghts"].path, both_runs["yade"].path]
     report = build_report(runs, out_dir=tmp_path / "cmp")

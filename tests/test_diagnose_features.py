@@ -9,7 +9,7 @@ import pytest
 
 from orchestrator.diagnose.features import FEATURES, curve_features
 from orchestrator.diagnose.observation import Curve, build_layout
-from orchestrator.measured import MeasuredDataError
+from orchestrator.analysis.measured import MeasuredDataError
 
 from .diagnose_curves import measured, peaked_curve
 

@@ -12,11 +12,11 @@ from orchestrator.diagnose.runs import Condition, Evaluator
 from orchestrator.diagnose.synth import (Noise, apparatus_effects, parse_effects, parse_noise, synth, synth_conditions,
                                          truth_specs, write_measured)
 from orchestrator.diagnose.transforms import apparatus_compliance, membrane_restraint
-from orchestrator.errors import SpecError
-from orchestrator.measured import read_measured
-from orchestrator.packing import particle_count
-from orchestrator.spec import WallContact
-from orchestrator.specio import load_spec, merge, parse_spec, spec_to_dict
+from orchestrator.core.errors import SpecError
+from orchestrator.analysis.measured import read_measured
+from orchestrator.plan.packing import particle_count
+from orchestrator.spec.model import WallContact
+from orchestrator.spec.loading import load_spec, merge, parse_spec, spec_to_dict
 
 from .conftest import SMOKE
 from .diagnose_curves import peaked_curve
@@ -201,8 +201,8 @@ def test_synth_options_and_file_format(tmp_path):
 def test_validation_matrix_has_the_two_height_platen_cases():
     """End-platen friction is hidden on two heights (H/D = 2 and 1) with finer grains, at two
     strengths; a null case shares the design; no single-height platen case (unidentifiable)."""
-    from orchestrator.diagnose.validate import FINE_GRAIN_FACTOR, cases
-    from orchestrator.specio import rebuild
+    from orchestrator.diagnose.matrix import FINE_GRAIN_FACTOR, cases
+    from orchestrator.spec.loading import rebuild
 
     base = load_spec(SMOKE)
     by_label = {c.label: c for c in cases(base)}

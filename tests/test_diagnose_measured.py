@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from orchestrator.cli import main
-from orchestrator.measured import MeasuredDataError, read_measured, require_sigma3
+from orchestrator.cli.main import main
+from orchestrator.analysis.measured import MeasuredDataError, read_measured, require_sigma3
 
 from .conftest import SMOKE
 

@@ -10,8 +10,8 @@ import time
 
 import pytest
 
-from orchestrator.cli import main
-from orchestrator.specio import load_spec
+from orchestrator.cli.main import main
+from orchestrator.spec.loading import load_spec
 
 from .conftest import SMOKE, needs_liggghts
 

@@ -17,9 +17,9 @@ from orchestrator.diagnose.observation import Curve
 from orchestrator.diagnose.report import write_report
 from orchestrator.diagnose.runs import Evaluator, Prediction
 from orchestrator.diagnose.synth import write_measured
-from orchestrator.errors import SpecError
-from orchestrator.spec import Spec
-from orchestrator.specio import load_spec, spec_hash
+from orchestrator.core.errors import SpecError
+from orchestrator.spec.model import Spec
+from orchestrator.spec.loading import load_spec, spec_hash
 
 from .conftest import SMOKE
 

@@ -1,4 +1,4 @@
-"""Tests of orchestrator.parsing.dumps on small dumps written in LIGGGHTS's exact format."""
+"""Tests of orchestrator.parse.dumps on small dumps written in LIGGGHTS's exact format."""
 
 from __future__ import annotations
 
@@ -10,8 +10,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from orchestrator.errors import ParseError
-from orchestrator.parsing.dumps import (
+from orchestrator.core.errors import ParseError
+from orchestrator.parse.dumps import (
     DumpParseError,
     SnapshotNotFound,
     TruncatedDumpWarning,

@@ -1,4 +1,4 @@
-"""Elastic and dilatancy parameters of one member (orchestrator.elastic) on synthetic tables
+"""Elastic and dilatancy parameters of one member (orchestrator.analysis.elastic) on synthetic tables
 built from exact linear segments."""
 
 from __future__ import annotations
@@ -9,8 +9,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from orchestrator import analysis
-from orchestrator.elastic import (dilatancy_angle_deg, dilatancy_rate, elastic_parameters, find_loop,
+from orchestrator.analysis import curves as analysis
+from orchestrator.analysis.elastic import (dilatancy_angle_deg, dilatancy_rate, elastic_parameters, find_loop,
                                   unload_reload, virgin_rows)
 
 from .tables import canonical_from

@@ -15,8 +15,8 @@ from pathlib import Path
 
 import pytest
 
-from orchestrator.errors import SolverFailed
-from orchestrator.runlock import process_alive
+from orchestrator.core.errors import SolverFailed
+from orchestrator.run.lock import process_alive
 
 from .conftest import ROOT, SMOKE, needs_liggghts
 
@@ -24,7 +24,7 @@ pytestmark = [pytest.mark.solver, needs_liggghts]
 
 
 def _ctt(*args: str) -> list[str]:
-    return [sys.executable, "-m", "orchestrator.cli", *args]
+    return [sys.executable, "-m", "orchestrator.cli.main", *args]
 
 
 def _start(*args: str) -> subprocess.Popen:
@@ -106,9 +106,9 @@ def test_sighup_stops_the_solver_and_records_why(tmp_path):
 
 def test_an_error_inside_ctt_stops_the_solver(tmp_path):
     from orchestrator.api import render_spec
-    from orchestrator.rundir import RunDir
-    from orchestrator.runner import execute, liggghts_command
-    from orchestrator.specio import load_spec
+    from orchestrator.run.rundir import RunDir
+    from orchestrator.run.process import execute, liggghts_command
+    from orchestrator.spec.loading import load_spec
 
     run = RunDir(tmp_path / "run")
     run.path.mkdir()

@@ -23,7 +23,7 @@ def test_render_is_pure_and_deterministic():
 def test_undefined_template_variable_fails():
     import jinja2
 
-    from orchestrator.templating import environment
+    from orchestrator.core.templating import environment
 
     with pytest.raises(jinja2.UndefinedError):
         environment().from_string("{{ missing }}").render()

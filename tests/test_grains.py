@@ -1,4 +1,4 @@
-"""Grain-scale analysis (orchestrator.grains): hand-built cases, lattices, and one real run per engine."""
+"""Grain-scale analysis (orchestrator.analysis.grains): hand-built cases, lattices, and one real run per engine."""
 
 from __future__ import annotations
 
@@ -10,8 +10,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from orchestrator import grains
-from orchestrator.grains import (auvinet_bouvard_std, coordination_numbers, fabric_deviator, fabric_ratio,
+from orchestrator.analysis import grains
+from orchestrator.analysis.grains import (auvinet_bouvard_std, coordination_numbers, fabric_deviator, fabric_ratio,
                                  fabric_tensor, grain_analysis, linear_fit, max_contact_forces, measuring_cube,
                                  monte_carlo_porosity, strong_contacts)
 

@@ -7,7 +7,7 @@ from __future__ import annotations
 import pandas as pd
 import pytest
 
-from orchestrator.specio import merge, load_spec, parse_spec, spec_to_dict
+from orchestrator.spec.loading import merge, load_spec, parse_spec, spec_to_dict
 
 from .conftest import SMOKE, needs_liggghts, needs_yade
 

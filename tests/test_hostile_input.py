@@ -13,8 +13,8 @@ from pathlib import Path
 import pytest
 import yaml
 
-from orchestrator.cli import main
-from orchestrator.errors import printable, shown
+from orchestrator.cli.main import main
+from orchestrator.core.errors import printable, shown
 
 from .conftest import ROOT, SMOKE
 
@@ -190,14 +190,14 @@ def test_a_bad_command_line_value_is_refused_in_one_line(args, fragment, capsys,
 
 
 def test_set_values_are_read_as_in_a_spec_file():
-    from orchestrator.cli import _parse_sets
+    from orchestrator.cli.main import _parse_sets
 
     assert _parse_sets(["stages.isotropic.sigma3=100e3,010,0o10,1.5e5"]) == {
         "stages.isotropic.sigma3": [100e3, 10, 8, 1.5e5]}
 
 
 def test_yaml_numbers_follow_yaml_1_2(tmp_path):
-    from orchestrator.specio import load_spec
+    from orchestrator.spec.loading import load_spec
 
     path = tmp_path / "s.yaml"
     path.write_text(_yaml(SMOKE_DATA).replace("seed: 7", "seed: 010"))
@@ -237,7 +237,7 @@ def test_a_templates_folder_in_the_current_directory_is_ignored(tmp_path, monkey
 
 
 def test_templates_are_rendered_in_a_sandbox(tmp_path, monkeypatch):
-    from orchestrator.templating import TemplateError, render_template
+    from orchestrator.core.templating import TemplateError, render_template
 
     folder = tmp_path / "mine" / "report"
     folder.mkdir(parents=True)
@@ -253,8 +253,8 @@ def test_an_override_folder_is_named_explicitly_and_recorded_in_the_hash(tmp_pat
     import shutil
 
     from orchestrator.api import render_spec
-    from orchestrator.specio import load_spec
-    from orchestrator.templating import PACKAGED_DIR
+    from orchestrator.spec.loading import load_spec
+    from orchestrator.core.templating import PACKAGED_DIR
 
     spec = load_spec(SMOKE)
     shipped = render_spec(spec)

@@ -12,8 +12,8 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from orchestrator.cli import main
-from orchestrator.measured import MeasuredDataError, read_measured
+from orchestrator.cli.main import main
+from orchestrator.analysis.measured import MeasuredDataError, read_measured
 
 from .conftest import ROOT, SMOKE
 

@@ -9,8 +9,8 @@ import json
 
 import pytest
 
-from orchestrator.plan import LAME_MAX_LOOP_GAIN, make_plan
-from orchestrator.specio import load_spec, rebuild
+from orchestrator.plan.build import LAME_MAX_LOOP_GAIN, make_plan
+from orchestrator.spec.loading import load_spec, rebuild
 
 from .conftest import SMOKE, needs_liggghts
 

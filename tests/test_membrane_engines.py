@@ -11,10 +11,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from orchestrator.membrane import enclosed_volume, lattice_modulus
-from orchestrator.parsing.dumps import read_dump
-from orchestrator.parsing.liggghts import read_particles
-from orchestrator.specio import SpecError, load_spec, parse_spec, rebuild, spec_to_dict
+from orchestrator.plan.membrane_lattice import enclosed_volume, lattice_modulus
+from orchestrator.parse.dumps import read_dump
+from orchestrator.parse.table import read_particles
+from orchestrator.spec.loading import SpecError, load_spec, parse_spec, rebuild, spec_to_dict
 
 from .conftest import ENGINE_MARKS, ROOT
 

@@ -1,4 +1,4 @@
-"""Geometry of the flexible sphere membrane (orchestrator.membrane): lattice closure, pores,
+"""Geometry of the flexible sphere membrane (orchestrator.plan.membrane_lattice): lattice closure, pores,
 triangle orientation, seed 000 Eq. 1 nodal forces and the enclosed volume. Pure numpy, fast."""
 
 from __future__ import annotations
@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from orchestrator.membrane import (blocks_grains, enclosed_volume, max_pore_radius, membrane_lattice,
+from orchestrator.plan.membrane_lattice import (blocks_grains, enclosed_volume, max_pore_radius, membrane_lattice,
                                    nodal_pressure_forces, radius_profile, triangle_normals_areas,
                                    triangle_pore_radii, vertex_normals)
 

@@ -14,7 +14,7 @@ import statistics
 
 import pytest
 
-from orchestrator.specio import load_spec, membrane_and_wall, rebuild
+from orchestrator.spec.loading import load_spec, membrane_and_wall, rebuild
 
 from .conftest import ENGINE_MARKS, ROOT
 
@@ -27,7 +27,7 @@ ENGINES = [pytest.param(e, marks=[m, pytest.mark.solver]) for e, m in ENGINE_MAR
 def test_membrane_and_lame_wall_agree_on_initial_modulus_and_peak_q(engine, tmp_path):
     from pathlib import Path
 
-    from orchestrator.series import Member, Series, run_series
+    from orchestrator.series.sweep import Member, Series, run_series
 
     wall = load_spec(ROOT / "configs" / "smoke.yaml")
     series = Series("membrane-vs-wall", "issue 4: membrane against Lame wall", {}, "product")

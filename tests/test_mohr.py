@@ -1,4 +1,4 @@
-"""Mohr–Coulomb fit of a series (orchestrator.mohr) and the series figures (series_plots)."""
+"""Mohr–Coulomb fit of a series (orchestrator.analysis.mohr) and the series figures (series_plots)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from orchestrator.mohr import fit_mohr_coulomb, fit_series, member_friction_angles_deg, peak_state, residual_state
+from orchestrator.analysis.mohr import fit_mohr_coulomb, fit_series, member_friction_angles_deg, peak_state, residual_state
 
 from .tables import canonical_from
 
@@ -193,7 +193,7 @@ def test_fit_series_from_tables():
 
 
 def test_series_figures_are_written(tmp_path):
-    from orchestrator import series_plots
+    from orchestrator.report import series_plots
 
     s3 = [50 * KPA, 100 * KPA, 100 * KPA, 200 * KPA]  # two members share σ3 (one colour)
     members = [(f"run{i}", s, member(s, mc_sigma1(s, 10 * KPA, 30.0) - s + 2 * KPA * i,

@@ -6,10 +6,10 @@ import math
 
 import pytest
 
-from orchestrator.lame import lame_compliance, lame_displacement, wall_step
-from orchestrator.packing import class_counts, place_random
-from orchestrator.plan import make_plan
-from orchestrator.specio import load_spec
+from orchestrator.plan.lame import lame_compliance, lame_displacement, wall_step
+from orchestrator.plan.packing import class_counts, place_random
+from orchestrator.plan.build import make_plan
+from orchestrator.spec.loading import load_spec
 
 from .conftest import SMOKE
 
@@ -64,7 +64,7 @@ def test_random_placement_has_no_overlap_and_fits():
 
 
 def test_control_period_is_a_physical_time_independent_of_the_time_step():
-    from orchestrator.specio import rebuild
+    from orchestrator.spec.loading import rebuild
 
     spec = load_spec(SMOKE)
     base = make_plan(spec)
@@ -84,7 +84,7 @@ def test_the_isotropic_stage_starts_on_the_control_grid():
     import re
 
     from orchestrator.api import render_spec
-    from orchestrator.specio import rebuild
+    from orchestrator.spec.loading import rebuild
 
     spec = rebuild(load_spec(SMOKE), {"numerics": {"timestep_fraction": 0.12}})
     plan = make_plan(spec)

@@ -9,7 +9,7 @@ import json
 import pandas as pd
 import pytest
 
-from orchestrator.specio import SpecError, load_spec, merge, parse_spec, rebuild, spec_to_dict
+from orchestrator.spec.loading import SpecError, load_spec, merge, parse_spec, rebuild, spec_to_dict
 
 from .conftest import SMOKE, needs_liggghts
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from orchestrator.progress import TABLE_COLUMNS, ProgressBar, ProgressReader, last_numeric_row
+from orchestrator.run.progress import TABLE_COLUMNS, ProgressBar, ProgressReader, last_numeric_row
 
 H0 = 0.024
 ROW = "1000 0.0236 0.0 0.006 1.1 1.2 3.3 800 1e-9 2e-8"  # h = 0.0236: εa = 1/60

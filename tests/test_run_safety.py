@@ -13,14 +13,14 @@ import time
 
 import pytest
 
-from orchestrator import rundir as rundir_module
-from orchestrator.errors import ParseError, SpecError
-from orchestrator.parsing.dumps import DumpParseError, read_dump
-from orchestrator.parsing.liggghts import RAW_COLUMNS, read_raw_table
-from orchestrator.rundir import RESERVE, RunDir, write_file_atomic
-from orchestrator.runlock import RunBusy, process_alive, recover_interrupted, run_lock
-from orchestrator.series import build_series, run_series
-from orchestrator.specio import read_yaml
+from orchestrator.run import rundir as rundir_module
+from orchestrator.core.errors import ParseError, SpecError
+from orchestrator.parse.dumps import DumpParseError, read_dump
+from orchestrator.parse.table import RAW_COLUMNS, read_raw_table
+from orchestrator.run.rundir import RESERVE, RunDir, write_file_atomic
+from orchestrator.run.lock import RunBusy, process_alive, recover_interrupted, run_lock
+from orchestrator.series.sweep import build_series, run_series
+from orchestrator.spec.loading import read_yaml
 
 from .conftest import SMOKE
 
@@ -176,6 +176,6 @@ def test_series_members_sharing_a_run_directory_are_refused_before_anything_runs
 
 
 def test_cli_summarize_of_a_missing_directory_is_one_line(tmp_path):
-    from orchestrator.cli import main
+    from orchestrator.cli.main import main
 
     assert main(["summarize", str(tmp_path / "nope")]) == 1

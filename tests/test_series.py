@@ -7,9 +7,9 @@ import json
 import pandas as pd
 import pytest
 
-from orchestrator.errors import SpecError
-from orchestrator.series import build_series, load_series, run_series
-from orchestrator.specio import load_spec, spec_to_dict
+from orchestrator.core.errors import SpecError
+from orchestrator.series.sweep import build_series, load_series, run_series
+from orchestrator.spec.loading import load_spec, spec_to_dict
 
 from .conftest import SMOKE, needs_liggghts
 
@@ -127,8 +127,8 @@ def test_seed_series_configs_are_valid(name):
 @needs_liggghts
 @pytest.mark.solver
 def test_report_of_a_series_holds_the_numbers_recomputed_from_the_tables(finished_series, tmp_path):
-    from orchestrator.mohr import fit_series
-    from orchestrator.report import build_report
+    from orchestrator.analysis.mohr import fit_series
+    from orchestrator.report.series_report import build_report
 
     _, out = finished_series
     report = build_report(out, tmp_path / "report", mc_points=100_000)

@@ -9,8 +9,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from orchestrator.analysis import summarize
-from orchestrator.parsing.liggghts import CANONICAL_COLUMNS
+from orchestrator.analysis.curves import summarize
+from orchestrator.parse.table import CANONICAL_COLUMNS
 
 from .conftest import SMOKE
 
@@ -124,7 +124,7 @@ def test_finished_run_is_not_repeated(engine_run):
 
 
 def test_particle_and_contact_snapshots_parse(engine_run):
-    from orchestrator.parsing.liggghts import read_contacts, read_particles
+    from orchestrator.parse.table import read_contacts, read_particles
 
     particles = read_particles(engine_run.path)
     contacts = read_contacts(engine_run.path)

@@ -9,9 +9,9 @@ import sys
 
 import pytest
 
-from orchestrator.errors import SolverFailed, SolverNotFound
-from orchestrator.rundir import RunDir
-from orchestrator.runner import execute, liggghts_command
+from orchestrator.core.errors import SolverFailed, SolverNotFound
+from orchestrator.run.rundir import RunDir
+from orchestrator.run.process import execute, liggghts_command
 
 from .conftest import ROOT, SMOKE, needs_liggghts
 
@@ -25,7 +25,7 @@ def _run_dir_with_deck(path, deck: str) -> RunDir:
 
 def test_missing_binary_says_how_to_install(tmp_path):
     runs = tmp_path / "runs"
-    proc = subprocess.run([sys.executable, "-m", "orchestrator.cli", "run", str(SMOKE), "--runs-dir", str(runs),
+    proc = subprocess.run([sys.executable, "-m", "orchestrator.cli.main", "run", str(SMOKE), "--runs-dir", str(runs),
                            "--quiet"], capture_output=True, text=True, cwd=ROOT,
                           env={**os.environ, "CTT_LIGGGHTS": "liggghts-that-does-not-exist"})
     assert proc.returncode == SolverNotFound.exit_code

@@ -30,7 +30,7 @@ def test_sigterm_stops_the_solver_and_records_why(tmp_path):
     # the signal, sent 1 s after the solver started, could miss (measured: the run had finished)
     slow = _slow_smoke(tmp_path)
     runs = tmp_path / "runs"
-    ctt = subprocess.Popen([sys.executable, "-m", "orchestrator.cli", "run", str(slow), "--runs-dir", str(runs),
+    ctt = subprocess.Popen([sys.executable, "-m", "orchestrator.cli.main", "run", str(slow), "--runs-dir", str(runs),
                             "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     status, deadline = {}, time.time() + 60
     while time.time() < deadline and "solver_pid" not in status:
@@ -80,7 +80,7 @@ def test_sigterm_stops_every_solver_of_a_parallel_series(tmp_path):
     must stop the workers' solvers too (before, it waited for them to finish: a killed matrix hung
     with its solvers running)."""
     slow, runs = _slow_smoke(tmp_path), tmp_path / "runs"
-    ctt = subprocess.Popen([sys.executable, "-m", "orchestrator.cli", "series", str(slow), "--sigma3", "6e4", "1.4e5",
+    ctt = subprocess.Popen([sys.executable, "-m", "orchestrator.cli.main", "series", str(slow), "--sigma3", "6e4", "1.4e5",
                             "--workers", "2", "--runs-dir", str(runs), "--quiet"],
                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     pids = _solver_pids(runs, 2, 90)
@@ -103,7 +103,7 @@ def test_sigterm_stops_the_solvers_of_a_series_on_a_dask_cluster(tmp_path):
     slow, runs = _slow_smoke(tmp_path), tmp_path / "runs"
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   dashboard_address=None) as cluster:
-        ctt = subprocess.Popen([sys.executable, "-m", "orchestrator.cli", "series", str(slow), "--sigma3", "6e4",
+        ctt = subprocess.Popen([sys.executable, "-m", "orchestrator.cli.main", "series", str(slow), "--sigma3", "6e4",
                                 "1.0e5", "1.4e5", "--dask", cluster.scheduler_address, "--runs-dir", str(runs),
                                 "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         pids = _solver_pids(runs, 2, 120)

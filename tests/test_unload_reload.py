@@ -5,8 +5,8 @@ from __future__ import annotations
 import pandas as pd
 import pytest
 
-from orchestrator.elastic import elastic_parameters
-from orchestrator.specio import merge, load_spec, parse_spec, spec_to_dict
+from orchestrator.analysis.elastic import elastic_parameters
+from orchestrator.spec.loading import merge, load_spec, parse_spec, spec_to_dict
 
 from .conftest import ENGINE_MARKS, SMOKE
 
@@ -39,7 +39,7 @@ def test_cycle_gives_a_stiffer_unload_reload_modulus(engine, tmp_path):
 
 
 def test_cycle_must_lie_inside_the_shear_stage():
-    from orchestrator.errors import SpecError
+    from orchestrator.core.errors import SpecError
 
     data = merge(spec_to_dict(load_spec(SMOKE)), {"stages": {"shear": {
         "unload_reload": {"at_axial_strain": 0.5, "amplitude": 0.01}}}})

@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 
 from orchestrator.api import render_spec, with_engine
-from orchestrator.engines import yade as yade_engine
-from orchestrator.errors import SolverFailed, SpecError
-from orchestrator.rundir import RunDir
-from orchestrator.runner import execute, find_binary, yade_command
-from orchestrator.specio import load_spec, parse_spec, spec_to_dict
+from orchestrator.engines.yade import render as yade_engine
+from orchestrator.core.errors import SolverFailed, SpecError
+from orchestrator.run.rundir import RunDir
+from orchestrator.run.process import execute, find_binary, yade_command
+from orchestrator.spec.loading import load_spec, parse_spec, spec_to_dict
 
 from .conftest import SMOKE, needs_yade
 
@@ -107,7 +107,7 @@ def _liggghts_hertz(e1, nu1, e2, nu2, r_star):
 @needs_yade
 @pytest.mark.solver
 def test_hertz_law_maps_to_liggghts_coefficients_at_grains_and_walls(tmp_path):
-    from orchestrator.specio import merge
+    from orchestrator.spec.loading import merge
 
     spec = parse_spec(merge(spec_to_dict(_yade_spec()), HERTZ), "hertz.yaml")
     got, plan = _probe(tmp_path, spec)
@@ -157,7 +157,7 @@ def test_params_are_plain_data_and_the_script_contains_no_spec_values():
     ({"contact": {"wall": {"kn": 3.0e5}}}, "contact.wall.kn"),
 ])
 def test_what_yade_cannot_represent_is_a_spec_error(update, key):
-    from orchestrator.specio import merge
+    from orchestrator.spec.loading import merge
 
     data = merge(spec_to_dict(_yade_spec()), update)
     with pytest.raises(SpecError) as info:

@@ -13,10 +13,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any, Callable, Optional
 
-from ..spec import Spec, WallContact
-from . import transforms
-from .observation import Curve
-from .parameters import Parameter, SpecDict, get_path, set_path
+from orchestrator.spec.model import Spec, WallContact
+from orchestrator.diagnose import transforms
+from orchestrator.diagnose.observation import Curve
+from orchestrator.diagnose.parameters import Parameter, SpecDict, get_path, set_path
 
 PLATEN_KEY = "platen_friction"
 

@@ -25,7 +25,7 @@ from typing import Optional
 
 import numpy as np
 
-from ..analysis import dilatancy_angle_deg, secant_e50, smooth
+from orchestrator.analysis.curves import dilatancy_angle_deg, secant_e50, smooth
 
 LARGE_STRAIN_FRACTION = 0.2
 

@@ -36,10 +36,10 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from ..measured import MeasuredData
-from ..analysis import smooth
-from .features import FEATURES
-from .observation import Curve, Layout, measured_curve
+from orchestrator.analysis.measured import MeasuredData
+from orchestrator.analysis.curves import smooth
+from orchestrator.diagnose.features import FEATURES
+from orchestrator.diagnose.observation import Curve, Layout, measured_curve
 
 FLOOR_FRACTION = 0.005
 STRAIN_FLOOR = 2e-5

@@ -13,8 +13,8 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from ..measured import MeasuredData, require_sigma3
-from .features import FEATURES, curve_features
+from orchestrator.analysis.measured import MeasuredData, require_sigma3
+from orchestrator.diagnose.features import FEATURES, curve_features
 
 MIN_CURVE_POINTS = 3
 
@@ -131,7 +131,7 @@ def build_layout(measured: Sequence[MeasuredData], model_end: Optional[float] = 
         end = data.eps_a[-1] if model_end is None else min(data.eps_a[-1], model_end * (1 + 1e-6))
         grid = data.eps_a[data.eps_a <= end]
         if int(np.sum(grid > 1e-12)) < MIN_CURVE_POINTS:
-            from ..measured import MeasuredDataError
+            from orchestrator.analysis.measured import MeasuredDataError
 
             raise MeasuredDataError(f"{data.path}: eps_a: fewer than {MIN_CURVE_POINTS} points inside the simulated "
                                     f"strain range (up to {100 * (model_end or 0):.3g} %); allowed: a test that "

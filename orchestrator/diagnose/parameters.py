@@ -11,7 +11,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, Callable, Optional
 
-from ..spec import Spec
+from orchestrator.spec.model import Spec
 
 SpecDict = dict[str, Any]
 

@@ -25,13 +25,13 @@ import numpy as np
 import pandas as pd
 import yaml
 
-from ..jsondata import json_safe
-from ..specio import parse_spec
-from .effects import LIBRARY, effect_dict
-from .features import FEATURES
-from .observation import Curve, mean_curve
-from .runs import apply_theta
-from .workflow import Diagnosis, rms_gap
+from orchestrator.core.jsondata import json_safe
+from orchestrator.spec.loading import parse_spec
+from orchestrator.diagnose.effects import LIBRARY, effect_dict
+from orchestrator.diagnose.features import FEATURES
+from orchestrator.diagnose.observation import Curve, mean_curve
+from orchestrator.diagnose.runs import apply_theta
+from orchestrator.diagnose.workflow import Diagnosis, rms_gap
 
 TEMPLATE = "report/diagnose.html.j2"
 STAGES = {"start": "base as given", "base": "calibrated base", "final": "extended"}
@@ -122,7 +122,7 @@ def spec_files(d: Diagnosis, out: Path) -> dict[str, str]:
                 header.append(f"# post-processing (not a spec key): {effect.title}, {effect.parameter.name} = "
                               f"{theta[effect.parameter.name]:.6g} {effect.parameter.unit}; see diagnosis.json")
         path = out / f"{label}.yaml"
-        from ..specio import spec_to_dict
+        from orchestrator.spec.loading import spec_to_dict
 
         path.write_text("\n".join(header) + "\n" + yaml.safe_dump(spec_to_dict(spec), sort_keys=False))
         files[label] = str(path)
@@ -130,7 +130,7 @@ def spec_files(d: Diagnosis, out: Path) -> dict[str, str]:
 
 
 def _figures(d: Diagnosis, out: Path) -> list[dict[str, str]]:
-    from ..plots import pyplot
+    from orchestrator.report.plots import pyplot
 
     plt = pyplot()
     figures = []
@@ -194,7 +194,7 @@ def _final_transform(d: Diagnosis, curves: list[Curve], grid: np.ndarray) -> Cur
 
 def write_report(d: Diagnosis, out: Path) -> dict[str, Any]:
     """Write every output file of a diagnosis; returns the content of diagnosis.json."""
-    from ..templating import render_template
+    from orchestrator.core.templating import render_template
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)

@@ -4,7 +4,7 @@ A point θ maps parameter names to values (base parameters and effect parameters
 is run for every measured test - its σ3 and, when its file states them, its sample height and
 diameter (:class:`Condition`; otherwise the base spec's geometry) - with the same K packing seeds (common random numbers: the
 perturbed runs of a finite difference start from the same packings as the reference). All the
-runs of a batch of points go into one :func:`orchestrator.series.run_series` call, so they run
+runs of a batch of points go into one :func:`orchestrator.series.sweep.run_series` call, so they run
 in parallel, and a run directory named by its spec is never run twice. An effect at its null
 value is not applied (the base spec stays as it is).
 """
@@ -21,15 +21,15 @@ from typing import Optional, Sequence
 import numpy as np
 import pandas as pd
 
-from ..analysis import shear_rows, virgin_mask
-from ..errors import CttError, SpecError
-from ..rundir import run_dir_for
-from ..series import Member, Series, run_series
-from ..spec import Spec
-from ..specio import parse_spec, spec_hash, spec_to_dict
-from .effects import Effect
-from .observation import Curve
-from .parameters import Parameter, set_path
+from orchestrator.analysis.curves import shear_rows, virgin_mask
+from orchestrator.core.errors import CttError, SpecError
+from orchestrator.run.rundir import run_dir_for
+from orchestrator.series.sweep import Member, Series, run_series
+from orchestrator.spec.model import Spec
+from orchestrator.spec.loading import parse_spec, spec_hash, spec_to_dict
+from orchestrator.diagnose.effects import Effect
+from orchestrator.diagnose.observation import Curve
+from orchestrator.diagnose.parameters import Parameter, set_path
 
 Theta = dict[str, float]
 

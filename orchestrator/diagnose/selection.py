@@ -26,7 +26,7 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from .fit import LocalModel, solve_step, weighted_chi2
+from orchestrator.diagnose.fit import LocalModel, solve_step, weighted_chi2
 
 BIC_THRESHOLD = 6.0
 NOISE_SIGMAS = 3.0  # the improvement must exceed this many sd of its own DEM noise

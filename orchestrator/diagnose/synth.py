@@ -6,7 +6,7 @@ count (the sample's diameter and height scaled by ``--scale``, default 1.26, at 
 porosity: twice the grains, so the truth is less noisy than one model run) at every σ3. Each run's shear curve (transform effects
 applied on the nominal sample, :func:`apparatus_effects`) is sampled every ``every``-th output row, and Gaussian noise correlated along the
 strain (exp(−|Δεa|/corr)) is added to q and εv. The files are in the measured-data format
-(:mod:`orchestrator.measured`) with ``# sigma3 = ... kPa`` and the stated uncertainty in
+(:mod:`orchestrator.analysis.measured`) with ``# sigma3 = ... kPa`` and the stated uncertainty in
 ``q_err`` and ``eps_v_err``. The truth (spec, effects, seed, counts, noise) goes to a separate
 ``truth.json`` that ``ctt diagnose`` never reads.
 
@@ -36,15 +36,15 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from ..errors import CttError, SpecError
-from ..series import Member, Series, run_series
-from ..spec import Spec
-from ..specio import parse_spec, spec_to_dict
-from .effects import LIBRARY
-from .noise import correlated_noise
-from .observation import Curve, mean_curve
-from .parameters import set_path
-from .runs import read_curve
+from orchestrator.core.errors import CttError, SpecError
+from orchestrator.series.sweep import Member, Series, run_series
+from orchestrator.spec.model import Spec
+from orchestrator.spec.loading import parse_spec, spec_to_dict
+from orchestrator.diagnose.effects import LIBRARY
+from orchestrator.diagnose.noise import correlated_noise
+from orchestrator.diagnose.observation import Curve, mean_curve
+from orchestrator.diagnose.parameters import set_path
+from orchestrator.diagnose.runs import read_curve
 
 DEFAULT_NOISE = "q=1%,eps_v=1e-4,corr=0.01"
 DEFAULT_SCALE = 1.26  # the truth's sample size factor: twice the grains at the same porosity

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .observation import Curve
+from orchestrator.diagnose.observation import Curve
 
 
 def membrane_restraint(curve: Curve, em_tm: float, diameter: float) -> Curve:

@@ -29,18 +29,18 @@ from typing import Any, Optional, Sequence
 
 import numpy as np
 
-from ..errors import CttError, SpecError
-from ..measured import MeasuredData, read_measured, require_sigma3
-from ..spec import Spec
-from .effects import LIBRARY, Effect, default_candidates
-from .fit import FitResult, LocalModel, Problem, gauss_newton_many, solve_step, weighted_chi2
-from .noise import (NoiseModel, build_noise, delta_chi2_noise_var, measurement_sigma, paired_correlation,
+from orchestrator.core.errors import CttError, SpecError
+from orchestrator.analysis.measured import MeasuredData, read_measured, require_sigma3
+from orchestrator.spec.model import Spec
+from orchestrator.diagnose.effects import LIBRARY, Effect, default_candidates
+from orchestrator.diagnose.fit import FitResult, LocalModel, Problem, gauss_newton_many, solve_step, weighted_chi2
+from orchestrator.diagnose.noise import (NoiseModel, build_noise, delta_chi2_noise_var, measurement_sigma, paired_correlation,
                     resolution_variance, seed_variance)
-from .observation import Layout, build_layout, measured_curve
-from .parameters import Parameter, base_parameters
-from .ranking import Score, rank, similar_pairs
-from .runs import Condition, Evaluator, Prediction, Theta, scaled_tests
-from .selection import BIC_THRESHOLD, FIT_LIMIT, NOISE_SIGMAS, Decision, bic, decide, fit_limit, loo_chi2
+from orchestrator.diagnose.observation import Layout, build_layout, measured_curve
+from orchestrator.diagnose.parameters import Parameter, base_parameters
+from orchestrator.diagnose.ranking import Score, rank, similar_pairs
+from orchestrator.diagnose.runs import Condition, Evaluator, Prediction, Theta, scaled_tests
+from orchestrator.diagnose.selection import BIC_THRESHOLD, FIT_LIMIT, NOISE_SIGMAS, Decision, bic, decide, fit_limit, loo_chi2
 
 FD_STEP_LOG = {"friction": 0.4, "stiffness": 0.7}
 TRUST_LOG = {"friction": 0.6, "stiffness": 0.9}

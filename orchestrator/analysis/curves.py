@@ -1,0 +1,137 @@
+"""Material response from the canonical table: peak strength, moduli, Poisson's ratio, dilatancy.
+
+Compression positive. Definitions:
+- φ_peak = asin((σ1 - σ3)/(σ1 + σ3)) at peak q, with σ1 = σa, σ3 = σr.
+- E_initial: least-squares slope of q against εa over the initial part (q ≤ half the peak,
+  before the peak; at least three points). Seed 003 Eq. 1: E = Δσa/Δεa (σ3 constant).
+- E50: secant modulus q50/εa(q50) at half the peak deviator.
+- ν: seed 003 Eq. 2 as it should read, ν = -Δεr/Δεa = (1 - Δεv/Δεa)/2 over the same initial
+  part. (The seed prints ½(Δεx + Δεy)/Δεa, which lacks the minus sign of the lateral strains.)
+- dilatancy: the rate d = -dεv/dεa (smoothed) and the angle sin ψ = d/(2 + d), which for
+  compression-positive strains equals -ε̇v/(2ε̇a - ε̇v).
+- With an unload-reload cycle, peak, moduli and dilatancy come from the virgin loading curve
+  (:func:`virgin_mask`); the loop itself is analysed by :mod:`orchestrator.analysis.elastic`.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+MIN_FIT_POINTS = 3
+
+
+def shear_rows(table: pd.DataFrame) -> pd.DataFrame:
+    """The shear-stage rows, renumbered from 0."""
+    return table[table["stage"] == "shear"].reset_index(drop=True)
+
+
+def virgin_mask(eps_a: np.ndarray) -> np.ndarray:
+    """Rows on the virgin loading curve: the first row and every row whose εa exceeds all
+    earlier εa (drops the unloading and the reloading branch of an unload–reload loop)."""
+    eps_a = np.asarray(eps_a, dtype=float)
+    if len(eps_a) == 0:
+        return np.zeros(0, dtype=bool)
+    previous_max = np.maximum.accumulate(np.concatenate(([-np.inf], eps_a[:-1])))
+    return eps_a > previous_max
+
+
+def _initial_window(shear: pd.DataFrame, i_peak: int) -> pd.DataFrame:
+    q_peak = shear["q"].iloc[i_peak]
+    # the contiguous initial part: rows before q first exceeds half the peak (a curve that softens
+    # and hardens again must not add its late rows below half the peak)
+    above = np.nonzero(shear["q"].to_numpy()[: i_peak + 1] > 0.5 * q_peak)[0]
+    window = shear.iloc[: int(above[0]) if len(above) else i_peak + 1]
+    if len(window) < MIN_FIT_POINTS:  # coarse output: the first rows (not the curve up to the peak)
+        window = shear.iloc[:MIN_FIT_POINTS]
+    return window
+
+
+def _slope(x: np.ndarray, y: np.ndarray) -> float:
+    if len(x) < 2 or np.ptp(x) == 0:
+        return float("nan")
+    return float(np.polyfit(x, y, 1)[0])
+
+
+def smooth(values: np.ndarray, width: int = 5) -> np.ndarray:
+    """Centred moving average (edge values repeated); unchanged when shorter than ``width``."""
+    values = np.asarray(values, dtype=float)
+    if width < 2 or len(values) < width:
+        return values
+    padded = np.pad(values, width // 2, mode="edge")
+    return np.convolve(padded, np.ones(width) / width, mode="valid")[: len(values)]
+
+
+def secant_e50(eps_a: np.ndarray, q: np.ndarray, i_peak: int) -> float:
+    """E50 = q50 / εa(q50), q50 half the peak, εa(q50) interpolated where q first reaches q50."""
+    q50 = 0.5 * q[i_peak]
+    above = np.nonzero(q[: i_peak + 1] >= q50)[0]
+    if not len(above):
+        return float("nan")
+    j = int(above[0])
+    eps50 = eps_a[j] if j == 0 else float(np.interp(q50, [q[j - 1], q[j]], [eps_a[j - 1], eps_a[j]]))
+    return q50 / eps50 if eps50 > 0 else float("nan")
+
+
+def dilatancy_angle_deg(rate: float) -> float:
+    """ψ (degrees) from the dilatancy rate d = −dεv/dεa: sin ψ = d/(2 + d), clipped to [−1, 1]
+    (d ≤ −1 means no lateral expansion: ψ = −90°)."""
+    if not math.isfinite(rate):
+        return float("nan")
+    if rate <= -1:
+        return -90.0
+    return math.degrees(math.asin(max(-1.0, min(1.0, rate / (2 + rate)))))
+
+
+def summarize(table: pd.DataFrame) -> dict[str, Any]:
+    """The summary of one test (all numbers recomputable from the table)."""
+    every = shear_rows(table)
+    if every.empty:
+        return {"error": "no shear rows"}
+    shear = every[virgin_mask(every["eps_a"].to_numpy())].reset_index(drop=True)
+    eps_a, q, eps_v = shear["eps_a"].to_numpy(), shear["q"].to_numpy(), shear["eps_v"].to_numpy()
+    i_peak = int(np.argmax(q))
+    s1, s3 = shear["sigma_a"].iloc[i_peak], shear["sigma_r"].iloc[i_peak]
+    window = _initial_window(shear, i_peak)
+    e_initial = _slope(window["eps_a"].to_numpy(), window["q"].to_numpy())
+    dv_da = _slope(window["eps_a"].to_numpy(), window["eps_v"].to_numpy())
+    e50 = secant_e50(eps_a, q, i_peak)
+    rate = -np.gradient(smooth(eps_v), eps_a) if len(shear) > 2 else np.array([float("nan")])
+    d_max = float(np.nanmax(rate))
+    i_contract = int(np.argmax(eps_v))
+    return {
+        "peak_q": float(q[i_peak]),
+        "eps_a_at_peak": float(eps_a[i_peak]),
+        "stress_ratio_at_peak": float(s1 / s3),
+        "friction_angle_peak_deg": math.degrees(math.asin((s1 - s3) / (s1 + s3))),
+        "youngs_modulus_initial": e_initial,
+        "youngs_modulus_e50": e50,
+        "poisson_ratio_initial": 0.5 * (1 - dv_da),
+        "max_contraction_eps_v": float(eps_v[i_contract]),
+        "eps_a_at_max_contraction": float(eps_a[i_contract]),
+        "max_dilatancy_rate": d_max,
+        "max_dilatancy_angle_deg": dilatancy_angle_deg(d_max),
+        "q_final": float(every["q"].iloc[-1]),
+        "eps_v_final": float(every["eps_v"].iloc[-1]),
+        "eps_a_final": float(every["eps_a"].iloc[-1]),
+        "porosity_initial": float(every["porosity"].iloc[0]),
+        "porosity_final": float(every["porosity"].iloc[-1]),
+        "sigma_r_mean": float(every["sigma_r"].mean()),
+        "initial_fit_points": int(len(window)),
+    }
+
+
+def completion(table: pd.DataFrame, target_axial_strain: float, shear_done: bool) -> dict[str, Any]:
+    """Whether the shear reached its target axial strain, and how far it got.
+
+    ``shear_done``: the solver printed that its shear stage ran all its steps (``CTT_DONE``), the
+    only sure sign: the last output row may lie up to one output interval before the end.
+    ``eps_a_reached`` is the largest εa of the table's shear rows.
+    """
+    every = shear_rows(table)
+    reached = float(every["eps_a"].max()) if len(every) else float("nan")
+    return {"target_axial_strain": float(target_axial_strain), "eps_a_reached": reached,
+            "reached_target_strain": bool(shear_done)}
