@@ -25,7 +25,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from orchestrator.api import run_spec  # noqa: E402
-from orchestrator.run.process import liggghts_command  # noqa: E402
+from orchestrator.engines import engine  # noqa: E402
 from orchestrator.spec.loading import load_spec  # noqa: E402
 
 PLAIN_DECK = """units si
@@ -78,7 +78,7 @@ def plain_deck_seconds(run_dir: Path, steps: int) -> float:
             skin=plan["skin"], material=material, dt=plan["timestep"], wt=plan["wall_type"], zlo=min(zs) - 0.01 * radius,
             zhi=max(zs) + 0.01 * radius, r=radius, steps=steps))
         # launched the way ctt launches its deck (same environment), so that (a) compares decks
-        command = liggghts_command("in.plain")
+        command = engine("liggghts").command(deck="in.plain")
         start = time.perf_counter()
         subprocess.run(command.argv, cwd=tmp, check=True, env=command.environment(),
                        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)

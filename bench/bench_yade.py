@@ -25,7 +25,7 @@ sys.path.insert(0, str(ROOT))
 
 from orchestrator.api import run_spec  # noqa: E402
 from orchestrator.parse.dumps import read_dump  # noqa: E402
-from orchestrator.run.process import find_binary  # noqa: E402
+from orchestrator.engines import engine  # noqa: E402
 
 PLAIN = r'''
 import json, math
@@ -70,7 +70,7 @@ def plain_seconds(run_dir: Path, steps: int, verlet: str) -> float:
         Path(tmp, "grains.json").write_text(json.dumps(data))
         Path(tmp, "plain.py").write_text(PLAIN.replace("{verlet}", verlet))
         start = time.perf_counter()
-        subprocess.run([find_binary("yade"), "-n", "-x", "plain.py"], cwd=tmp, check=True,
+        subprocess.run([engine("yade").find(), "-n", "-x", "plain.py"], cwd=tmp, check=True,
                        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         return time.perf_counter() - start
 

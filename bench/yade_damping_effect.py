@@ -29,7 +29,8 @@ from orchestrator.analysis.curves import summarize  # noqa: E402
 from orchestrator.api import render_spec, with_engine  # noqa: E402
 from orchestrator.parse.table import parse_run  # noqa: E402
 from orchestrator.run.rundir import RunDir  # noqa: E402
-from orchestrator.run.process import execute, yade_command  # noqa: E402
+from orchestrator.engines import engine  # noqa: E402
+from orchestrator.run.process import execute  # noqa: E402
 from orchestrator.spec.loading import load_spec, spec_to_dict  # noqa: E402
 
 CONFIG = ROOT / "configs" / "cross_engine.yaml"
@@ -47,7 +48,7 @@ def run_variant(root: Path, name: str, local: float | None) -> dict[str, float]:
         files["params.json"] = json.dumps(params)
     run = RunDir(root / name.replace(" ", "_"))
     run.write_inputs(files, spec_to_dict(spec))
-    execute(run, yade_command("triaxial.py"), timeout=3600)
+    execute(run, engine("yade").command(), timeout=3600)
     table = parse_run(run.path)
     shear = table[table["stage"] == "shear"]
     summary = summarize(table)

@@ -18,16 +18,14 @@ import yaml
 from orchestrator.analysis import curves as analysis
 from orchestrator.plan import plausibility
 from orchestrator.report import plots
-from orchestrator.engines.liggghts import render as liggghts
-from orchestrator.engines.yade import render as yade
+from orchestrator.engines import MappingError, SolverCommand, check_engine, engine as engine_adapter
 from orchestrator.plan.prepare import prepare
 from orchestrator.core.errors import CttError, ParseError, SpecError, WriteFailed, printable, shown
 from orchestrator.plan.packing import PackingError
 from orchestrator.parse.table import parse_run
 from orchestrator.run.rundir import RunDir, run_dir_for
 from orchestrator.run.lock import recover_interrupted, run_lock
-from orchestrator.run.process import (SolverCommand, check_stop, describe_failure, execute, liggghts_command, solver_version, version_from_output,
-                     yade_command)
+from orchestrator.run.process import check_stop, describe_failure, execute
 from orchestrator.core.jsondata import json_safe
 from orchestrator.plan.membrane import membrane_setup
 from orchestrator.spec.model import Spec
@@ -54,30 +52,26 @@ def render_spec(spec: Spec, source: str = "<spec>") -> Rendered:
     ``ctt validate`` as by ``ctt run`` (SpecError for an implausible spec, an impossible packing
     or a bad packing file)."""
     plausibility.check_spec(spec, source)
+    check_engine(spec, source)
     try:
         plan, packing = prepare(spec)
     except PackingError as exc:
         raise SpecError([printable(f"{source}: sample.generation: {exc}")]) from None
     plausibility.check_plan(spec, plan, source)
     digest = spec_hash(spec)
-    source = template_source()
-    if source.override is not None:  # other templates, other inputs: another run directory
-        digest = hashlib.sha256(f"{digest}:{source.digest}".encode()).hexdigest()[:8]
-    renderer = liggghts.render if spec.engine == "liggghts" else yade.render
+    templates = template_source()
+    if templates.override is not None:  # other templates, other inputs: another run directory
+        digest = hashlib.sha256(f"{digest}:{templates.digest}".encode()).hexdigest()[:8]
     try:
-        files = renderer(spec_to_dict(spec), plan, packing, digest, membrane_setup(spec, plan))
-    except yade.MappingError as exc:
-        raise SpecError([f"{source}: {exc.key} = {exc.value!r}: allowed: {exc.allowed}"]) from None
-    return Rendered(spec, digest, files, plan, source.describe())
+        files = engine_adapter(spec.engine).render(spec_to_dict(spec), plan, packing, digest, membrane_setup(spec, plan))
+    except MappingError as exc:
+        raise SpecError([exc.refusal.line(source)]) from None
+    return Rendered(spec, digest, files, plan, templates.describe())
 
 
 def solver_command(engine: str, np: int = 1) -> SolverCommand:
     """How to start the spec's engine (SolverNotFound, with an install hint, if it is missing)."""
-    if engine == "liggghts":
-        return liggghts_command(liggghts.DECK, np=np)
-    if np > 1:
-        raise CttError("--np > 1 is for LIGGGHTS (MPI); YADE runs one process")
-    return yade_command(yade.SCRIPT)
+    return engine_adapter(engine).command(np)
 
 
 def with_engine(spec: Spec, engine: Optional[str], source: str) -> Spec:
@@ -234,7 +228,8 @@ def _run_locked(run: RunDir, spec: Spec, rendered: Rendered, command: SolverComm
             run.write_status(state="failed", reason=f"parsing failed: {exc}")
             raise
         # the version the solver printed as it started (asking it again would cost a second launch)
-        version = version_from_output(spec.engine, stdout) or solver_version(spec.engine)
+        adapter = engine_adapter(spec.engine)
+        version = adapter.version_from_output(stdout) or adapter.solver_version()
         warnings = [line.strip() for line in stdout.splitlines() if line.startswith(("CTT_WARNING", "WARNING"))]
         warnings += result_warnings(summary)
         run.write_status(state="finished", reason=None, solver_version=version, solver_seconds=solver_seconds,

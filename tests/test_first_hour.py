@@ -107,7 +107,8 @@ def test_sighup_stops_the_solver_and_records_why(tmp_path):
 def test_an_error_inside_ctt_stops_the_solver(tmp_path):
     from orchestrator.api import render_spec
     from orchestrator.run.rundir import RunDir
-    from orchestrator.run.process import execute, liggghts_command
+    from orchestrator.engines import engine
+    from orchestrator.run.process import execute
     from orchestrator.spec.loading import load_spec
 
     run = RunDir(tmp_path / "run")
@@ -122,7 +123,7 @@ def test_an_error_inside_ctt_stops_the_solver(tmp_path):
             raise RuntimeError("a bug in a progress callback")
 
     with pytest.raises(RuntimeError):
-        execute(run, liggghts_command("in.triaxial"), timeout=120, on_poll=broken_poll, poll_seconds=0.2)
+        execute(run, engine("liggghts").command(), timeout=120, on_poll=broken_poll, poll_seconds=0.2)
     status = run.read_status()
     assert not process_alive(status["solver_pid"])
     assert status["state"] == "failed" and status["reason"] == "ctt error: RuntimeError: a bug in a progress callback"

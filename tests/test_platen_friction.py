@@ -16,9 +16,12 @@ from .conftest import SMOKE, needs_liggghts
 
 def test_platen_friction_is_rejected_for_yade_until_mapped():
     data = merge(spec_to_dict(load_spec(SMOKE)), {"engine": "yade", "contact": {"wall": {"platen_friction": 0.4}}})
+    from orchestrator.api import render_spec
+
+    spec = parse_spec(data, "p.yaml")  # a valid spec; the YADE adapter refuses it before anything runs
     with pytest.raises(SpecError) as info:
-        parse_spec(data, "p.yaml")
-    assert "contact.wall.platen_friction = 0.4" in str(info.value)
+        render_spec(spec, "p.yaml")
+    assert "p.yaml: contact.wall.platen_friction = 0.4: allowed: absent or equal" in str(info.value)
 
 
 def test_platens_get_their_own_type_with_their_friction():

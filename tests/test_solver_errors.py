@@ -11,7 +11,8 @@ import pytest
 
 from orchestrator.core.errors import SolverFailed, SolverNotFound
 from orchestrator.run.rundir import RunDir
-from orchestrator.run.process import execute, liggghts_command
+from orchestrator.engines import engine
+from orchestrator.run.process import execute
 
 from .conftest import ROOT, SMOKE, needs_liggghts
 
@@ -38,7 +39,7 @@ def test_missing_binary_says_how_to_install(tmp_path):
 def test_solver_error_line_is_raised_and_run_dir_kept(tmp_path):
     run = _run_dir_with_deck(tmp_path / "broken", "units si\nthis_is_not_a_command 1 2 3\n")
     with pytest.raises(SolverFailed) as info:
-        execute(run, liggghts_command("in.triaxial"), timeout=60)
+        execute(run, engine("liggghts").command(), timeout=60)
     assert "ERROR" in str(info.value)
     assert "this_is_not_a_command" in str(info.value) or "Unknown command" in str(info.value)
     status = json.loads((run.path / "status.json").read_text())
@@ -51,5 +52,5 @@ def test_solver_error_line_is_raised_and_run_dir_kept(tmp_path):
 def test_timeout_kills_and_records(tmp_path):
     run = _run_dir_with_deck(tmp_path / "slow", "units si\nshell sleep 30\n")
     with pytest.raises(SolverFailed, match="timed out"):
-        execute(run, liggghts_command("in.triaxial"), timeout=1.0, poll_seconds=0.1)
+        execute(run, engine("liggghts").command(), timeout=1.0, poll_seconds=0.1)
     assert json.loads((run.path / "status.json").read_text())["state"] == "failed"

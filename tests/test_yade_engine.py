@@ -13,7 +13,8 @@ from orchestrator.api import render_spec, with_engine
 from orchestrator.engines.yade import render as yade_engine
 from orchestrator.core.errors import SolverFailed, SpecError
 from orchestrator.run.rundir import RunDir
-from orchestrator.run.process import execute, find_binary, yade_command
+from orchestrator.engines import engine
+from orchestrator.run.process import execute
 from orchestrator.spec.loading import load_spec, parse_spec, spec_to_dict
 
 from .conftest import SMOKE, needs_yade
@@ -64,7 +65,7 @@ def _probe(tmp_path, spec) -> tuple[dict, object]:
     rendered = render_spec(spec, str(SMOKE))
     (tmp_path / "params.json").write_text(rendered.files["params.json"])
     (tmp_path / "probe.py").write_text(PROBE)
-    out = subprocess.run([find_binary("yade"), "-n", "-x", "probe.py"], cwd=tmp_path, capture_output=True, text=True,
+    out = subprocess.run([engine("yade").find(), "-n", "-x", "probe.py"], cwd=tmp_path, capture_output=True, text=True,
                          timeout=120).stdout
     line = next(ln for ln in out.splitlines() if ln.startswith("PROBE "))
     return json.loads(line[len("PROBE "):]), rendered.plan
@@ -157,12 +158,14 @@ def test_params_are_plain_data_and_the_script_contains_no_spec_values():
     ({"contact": {"wall": {"kn": 3.0e5}}}, "contact.wall.kn"),
 ])
 def test_what_yade_cannot_represent_is_a_spec_error(update, key):
+    """The YADE adapter refuses it in render_spec (ctt validate and ctt run), before anything runs."""
+    from orchestrator.api import render_spec
     from orchestrator.spec.loading import merge
 
-    data = merge(spec_to_dict(_yade_spec()), update)
+    spec = parse_spec(merge(spec_to_dict(_yade_spec()), update), "x.yaml")
     with pytest.raises(SpecError) as info:
-        parse_spec(data, "x.yaml")
-    assert f"x.yaml: {key} = " in str(info.value)
+        render_spec(spec, "x.yaml")
+    assert str(info.value).startswith(f"x.yaml: {key} = ")
 
 
 @needs_yade
@@ -174,7 +177,7 @@ def test_python_exception_in_yade_is_raised_and_run_dir_kept(tmp_path):
         "import sys\nprint('CTT_STAGE generation')\n" + render_spec(_yade_spec(), str(SMOKE)).files["triaxial.py"])
     (run.path / "params.json").write_text("{\"timestep\": 1e-6}\n")  # missing keys: KeyError inside YADE
     with pytest.raises(SolverFailed) as info:
-        execute(run, yade_command(yade_engine.SCRIPT), timeout=120)
+        execute(run, engine("yade").command(), timeout=120)
     assert "ERROR: YADE script failed: KeyError" in str(info.value)
     status = json.loads((run.path / "status.json").read_text())
     assert status["state"] == "failed" and "KeyError" in status["reason"]

@@ -10,6 +10,7 @@ from pathlib import Path
 
 from orchestrator.cli import types as T
 from orchestrator.core.errors import CttError, SpecError, WriteFailed, printable
+from orchestrator.engines import ENGINE_NAMES
 from orchestrator.run.process import Terminated, describe_failure, sigterm_stops_solvers
 
 
@@ -60,7 +61,7 @@ def _cmd_render(args: argparse.Namespace) -> int:
 def _cmd_run(args: argparse.Namespace) -> int:
     from orchestrator.api import run_spec
 
-    engines = ["liggghts", "yade"] if args.engine == "both" else [args.engine]
+    engines = list(ENGINE_NAMES) if args.engine == "both" else [args.engine]
     for engine in engines:
         run = run_spec(Path(args.spec), Path(args.runs_dir), engine=engine, force=args.force, quiet=args.quiet,
                        np=args.np, timeout=args.timeout)
@@ -227,7 +228,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--runs-dir", default="runs", type=T.writable_folder)
     p.add_argument("--force", action="store_true", help="rerun even if an identical run finished")
     p.add_argument("--quiet", action="store_true", help="no progress bar (CI)")
-    p.add_argument("--engine", choices=["liggghts", "yade", "both"], default=None,
+    p.add_argument("--engine", choices=[*ENGINE_NAMES, "both"], default=None,
                    help="override the spec's engine (both: one run per engine)")
     p.add_argument("--np", type=T.count, default=1, help="MPI ranks for LIGGGHTS")
     p.add_argument("--timeout", type=T.seconds, default=6 * 3600.0, help="seconds before the solver is killed")
@@ -239,7 +240,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--mode", choices=["product", "zip"], default=None, help="how several sweeps combine")
     p.add_argument("--workers", type=T.count, default=None, help="parallel members (default: number of cores)")
     p.add_argument("--dask", metavar="ADDRESS", default=None, help="submit members to this Dask scheduler")
-    p.add_argument("--engine", choices=["liggghts", "yade"], default=None, help="override the spec's engine")
+    p.add_argument("--engine", choices=list(ENGINE_NAMES), default=None, help="override the spec's engine")
     p.add_argument("--runs-dir", default="runs", type=T.writable_folder)
     p.add_argument("--force", action="store_true", help="rerun members even if finished")
     p.add_argument("--quiet", action="store_true")

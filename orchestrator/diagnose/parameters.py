@@ -11,6 +11,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, Callable, Optional
 
+from orchestrator.engines import engine
 from orchestrator.spec.model import Spec
 
 SpecDict = dict[str, Any]
@@ -92,9 +93,7 @@ def base_parameters(base: Spec, friction_range: tuple[float, float] = FRICTION_P
     if base.contact.law == "linear":
         kn0 = float(base.contact.kn)  # type: ignore[arg-type]
         lo_k = kn0 / stiffness_factor
-        if base.engine == "yade":  # ViscElPhys series rule: wall stiffness below 2 kn (spec check)
-            wall = max(base.contact.wall.kn or kn0, base.contact.wall.ks or kn0)
-            lo_k = max(lo_k, 0.51 * wall)
+        lo_k = max(lo_k, engine(base.engine).contact_stiffness_floor(base))  # what the engine can map
         out.append((Parameter("stiffness", "contact.kn", lo_k, kn0 * stiffness_factor, log=True, unit="N/m",
                               description="normal contact stiffness kn (ks scaled with it)", apply=_set_stiffness),
                     kn0))

@@ -26,6 +26,7 @@ from orchestrator.core.errors import CttError, SpecError
 from orchestrator.run.rundir import run_dir_for
 from orchestrator.series.sweep import Member, Series, run_series
 from orchestrator.spec.model import Spec
+from orchestrator.engines import check_engine
 from orchestrator.spec.loading import parse_spec, spec_hash, spec_to_dict
 from orchestrator.diagnose.effects import Effect
 from orchestrator.diagnose.observation import Curve
@@ -152,7 +153,10 @@ class Evaluator:
 
     def spec(self, theta: Theta, test: "Condition | float", seed: int) -> Spec:
         data = self.spec_data(theta, test, seed)
-        return parse_spec(data, f"diagnose point {theta} ({Condition.of(test).describe()}, seed {seed})")
+        label = f"diagnose point {theta} ({Condition.of(test).describe()}, seed {seed})"
+        spec = parse_spec(data, label)
+        check_engine(spec, label)
+        return spec
 
     # ------------------------------------------------------------------ running
     def evaluate(self, thetas: Sequence[Theta], label: str = "batch", seeds: Optional[Sequence[int]] = None,

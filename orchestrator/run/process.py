@@ -13,46 +13,16 @@ import re
 import signal
 import shutil
 import subprocess
-import tempfile
 import threading
 import time
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Iterator, Optional
 
-from orchestrator.core.errors import SolverFailed, SolverNotFound
+from orchestrator.core.errors import SolverFailed
+from orchestrator.engines.base import SolverCommand
 from orchestrator.run.rundir import RunDir
 
-INSTALL_HINT = {
-    "liggghts": "install it with: sudo apt-get update && sudo apt-get install -y liggghts "
-                "(or set CTT_LIGGGHTS to the binary)",
-    "yade": "install it with: sudo apt-get update && sudo apt-get install -y yade (or set CTT_YADE)",
-}
 _ERROR = re.compile(r"^ERROR.*$", re.MULTILINE)
-#: Open MPI settings for a single-process run: no helper daemon, and only the self transport (one
-#: process talks to nobody). Open MPI's default start probes the machine's hardware and network
-#: for about 0.3 s; with these it takes about 0.03 s. Other MPI libraries ignore OMPI_* variables,
-#: and a variable the user has set is left alone.
-SINGLE_PROCESS_MPI_ENV = (("OMPI_MCA_ess_singleton_isolated", "1"), ("OMPI_MCA_pml", "ob1"),
-                          ("OMPI_MCA_btl", "self"))
-
-
-@dataclass(frozen=True)
-class SolverCommand:
-    """How to start one engine on this machine (machine settings, never in the spec)."""
-
-    engine: str
-    argv: list[str]
-    expected: tuple[str, ...]
-    #: variables added to the environment of the solver process
-    env: tuple[tuple[str, str], ...] = ()
-    #: a line the solver prints when its last stage is done (None: exit code only); a solver
-    #: that exits 0 without it stopped early (its writes failed on a full disk, say)
-    done_marker: Optional[str] = "CTT_DONE"
-
-    def environment(self) -> dict[str, str]:
-        """The solver process's environment: ours, plus ``env`` where we have not set a variable."""
-        return {**dict(self.env), **os.environ}
 
 
 _solver_start_hooks: list[Callable[[], None]] = []
@@ -63,61 +33,6 @@ def add_solver_start_hook(hook: Callable[[], None]) -> None:
     e.g. imports needed after it; a hook must return at once, starting a thread if it has more to do)."""
     if hook not in _solver_start_hooks:
         _solver_start_hooks.append(hook)
-
-
-def find_binary(engine: str) -> str:
-    """The solver binary: $CTT_<ENGINE> or the name on PATH; SolverNotFound with a hint."""
-    configured = os.environ.get(f"CTT_{engine.upper()}")
-    candidate = configured or engine
-    path = shutil.which(candidate)
-    if path is None:
-        raise SolverNotFound(f"solver '{candidate}' not found on PATH; {INSTALL_HINT[engine]}")
-    return path
-
-
-def liggghts_command(deck: str, np: int = 1) -> SolverCommand:
-    """`liggghts -in deck`, under mpirun when np > 1; stdout line-buffered so errors survive."""
-    argv = [find_binary("liggghts"), "-in", deck]
-    if np > 1:
-        mpirun = shutil.which("mpirun")
-        if mpirun is None:
-            raise SolverNotFound("mpirun not found for --np > 1; install openmpi-bin")
-        argv = [mpirun, "--allow-run-as-root", "--oversubscribe", "-np", str(np), *argv]
-    stdbuf = shutil.which("stdbuf")
-    if stdbuf:
-        argv = [stdbuf, "-oL", *argv]
-    return SolverCommand("liggghts", argv, ("table_shear.txt", "log.liggghts"),
-                         env=SINGLE_PROCESS_MPI_ENV if np == 1 else ())
-
-
-def yade_command(script: str) -> SolverCommand:
-    """`yade -n -x script` (no GUI, exit when the script ends)."""
-    return SolverCommand("yade", [find_binary("yade"), "-n", "-x", script], ("table_shear.txt",))
-
-
-def version_from_output(engine: str, text: str) -> Optional[str]:
-    """The version the solver printed at start-up (first lines of its stdout), if any."""
-    head = text[:4000]
-    if engine == "liggghts":
-        match = re.search(r"LIGGGHTS \(Version ([^)]*)\)", head)
-        return match.group(1) if match else None
-    match = re.search(r"Welcome to Yade (\S+)", head)
-    return f"YADE {match.group(1)}" if match else None
-
-
-def solver_version(engine: str) -> str:
-    """The solver's version line (best effort)."""
-    flag = "-h" if engine == "liggghts" else "--version"
-    env = {**dict(SINGLE_PROCESS_MPI_ENV), **os.environ} if engine == "liggghts" else None
-    try:
-        # in a scratch directory: `liggghts -h` writes a log.liggghts where it runs
-        with tempfile.TemporaryDirectory(prefix="ctt-version-") as scratch:
-            out = subprocess.run([find_binary(engine), flag], capture_output=True, text=True, timeout=60,
-                                 env=env, cwd=scratch, stdin=subprocess.DEVNULL).stdout
-    except (OSError, subprocess.TimeoutExpired, SolverNotFound):
-        return "unknown"
-    match = re.search(r"LIGGGHTS \(Version ([^)]*)\)", out) or re.search(r"Yade version: (\S+)", out)
-    return (f"YADE {match.group(1)}" if engine == "yade" else match.group(1)) if match else "unknown"
 
 
 #: below this many free bytes on the run directory's filesystem a running solver is stopped

@@ -41,6 +41,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 from orchestrator.core.errors import CttError, SpecError
 from orchestrator.run.process import StopRequest, clear_stop, request_stop, stop_reason, thread_stop
 from orchestrator.spec.model import Spec
+from orchestrator.engines import check_engine
 from orchestrator.spec.loading import merge, parse_spec, read_yaml, spec_to_dict
 
 Scalar = Union[float, int, str, bool]
@@ -133,7 +134,9 @@ def build_series(data: dict[str, Any], source: str, base_dir: Optional[Path] = N
         update: dict[str, Any] = {"name": f"{base.name[:56]}-m{i + 1:02d}"}
         for key, value in values.items():
             update = merge(update, _nested(key, value))
-        member = parse_spec(merge(base_dict, update), f"{source} (series member {i + 1}: {values})")
+        label = f"{source} (series member {i + 1}: {values})"
+        member = parse_spec(merge(base_dict, update), label)
+        check_engine(member, label)
         series.members.append(Member(i + 1, values, member))
     return series
 

@@ -317,24 +317,4 @@ class Spec(Strict):
         if self.boundary.type == "membrane":
             if self.contact.law != "linear":
                 fail("contact.law", self.contact.law, "'linear' with the membrane boundary")
-        if self.engine == "yade":
-            _check_yade(self.contact)
         return self
-
-
-def _check_yade(contact: Contact) -> None:
-    """What the YADE mapping (orchestrator.engines.yade.render) can represent exactly."""
-    if contact.wall.platen_friction is not None and contact.wall.platen_friction != contact.wall.friction:
-        fail("contact.wall.platen_friction", contact.wall.platen_friction,
-             "absent or equal to contact.wall.friction with engine yade (not mapped yet)")
-    if contact.rolling_friction:
-        fail("contact.rolling_friction", contact.rolling_friction,
-             "0 or absent with engine yade (ViscElPhys has no equivalent of LIGGGHTS' epsd2 rolling model)")
-    if contact.law != "linear":
-        return
-    for key in ("kn", "ks"):
-        grain = getattr(contact, key)
-        wall = getattr(contact.wall, key) or grain
-        if wall >= 2 * grain:
-            fail(f"contact.wall.{key}", wall, f"less than 2 contact.{key} = {2 * grain:g} with engine yade "
-                 "(ViscElPhys combines the two bodies' stiffnesses in series)")

@@ -39,6 +39,7 @@ from typing import Any
 
 import numpy as np
 
+from orchestrator.engines.base import MappingError
 from orchestrator.plan.membrane import MEMBRANE_JSON, MembraneSetup
 from orchestrator.plan.build import Plan
 from orchestrator.core.templating import render_template
@@ -70,14 +71,6 @@ def series_partner(target: float, known: float) -> float:
     if target >= known:
         raise ValueError(f"series combination cannot reach {target:g} with a partner of {known:g}")
     return target * known / (known - target)
-
-
-class MappingError(ValueError):
-    """A spec value that YADE's classes cannot represent (key path, value, what is allowed)."""
-
-    def __init__(self, key: str, value: object, allowed: str):
-        super().__init__(f"{key} = {value!r}: {allowed}")
-        self.key, self.value, self.allowed = key, value, allowed
 
 
 def hertz_wall_material(e_grain: float, nu_grain: float, e_wall: float, nu_wall: float) -> tuple[float, float]:

@@ -1,0 +1,91 @@
+"""The output contract every engine keeps: file names, table columns and marker lines.
+
+Both engines write the same files with the same columns, so that one parser reads both. This
+module is the one place that names them: the LIGGGHTS adapter formats them into the deck, and the
+YADE driver receives them as data (``params.json`` ``contract``). Where an engine cannot choose a
+column's name (LIGGGHTS names a local dump's columns after its compute), its adapter maps its
+names onto these (:attr:`orchestrator.engines.base.Engine.dump_columns`).
+
+Units SI; compression positive (stresses and strains).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+# --- files the solver writes into the run directory ---------------------------------------------
+PLAN_JSON = "plan.json"
+STDOUT = "stdout.txt"
+STDERR = "stderr.txt"
+TABLE_ISOTROPIC = "table_isotropic.txt"
+TABLE_SHEAR = "table_shear.txt"
+TABLE_MEMBRANE = "table_membrane.txt"
+#: per-row contact forces of the shear stage (for seed 002 Eq. 7): FORCE_COLUMNS
+CONTACT_FORCES_DUMP = "contact_forces.dump"
+#: snapshots of every grain-grain contact: CONTACT_COLUMNS
+CONTACTS_DUMP = "contacts.dump"
+#: snapshots of every grain: PARTICLE_COLUMNS
+PARTICLES_DUMP = "particles.dump"
+#: the sample at the end of generation and of isotropic compression: STATE_COLUMNS
+GENERATED_DUMP = "generated.dump"
+ISOTROPIC_DUMP = "isotropic.dump"
+#: membrane sphere centres at every table row, and as installed: STATE_COLUMNS
+MEMBRANE_DUMP = "membrane.dump"
+MEMBRANE_INSTALLED_DUMP = "membrane_installed.dump"
+
+# --- the raw tables (one row per output step, header line first) -------------------------------
+#: columns of table_isotropic.txt and table_shear.txt, in order: step; platen positions (m); the
+#: lateral wall's radius (m); the grains' force on the top and bottom platen (N, compression
+#: positive); their total radial force on the lateral boundary (N); contact ends (2 N_c, grain
+#: pairs); Σ|F_i|² of the grains' resultant forces (N²); kinetic energy (J)
+RAW_COLUMNS = ["step", "z_top", "z_bottom", "wall_radius", "force_top", "force_bottom", "force_radial",
+               "contact_ends", "force_sq_sum", "kinetic_energy"]
+#: columns of table_membrane.txt: the axial force the membrane carries between the platens (N)
+MEMBRANE_TABLE_COLUMNS = ["step", "axial_force", "intact_bonds"]
+
+# --- dumps (LAMMPS text format: ITEM: TIMESTEP / NUMBER OF ... / BOX BOUNDS / ATOMS or ENTRIES) ---
+STATE_COLUMNS = ["id", "type", "x", "y", "z", "radius"]
+PARTICLE_COLUMNS = ["id", "type", "x", "y", "z", "radius", "vx", "vy", "vz", "fx", "fy", "fz",
+                    "omegax", "omegay", "omegaz"]
+#: one entry per contact: both centres, both ids, the periodic flag, the force on grain 1 (total,
+#: normal, tangential)
+CONTACT_COLUMNS = ["x1", "y1", "z1", "x2", "y2", "z2", "id1", "id2", "periodic", "fx", "fy", "fz",
+                   "fnx", "fny", "fnz", "ftx", "fty", "ftz"]
+FORCE_COLUMNS = ["fx", "fy", "fz"]
+
+# --- marker lines on the solver's stdout ---------------------------------------------------------
+#: ``CTT_STAGE <name>`` at the start of each stage; the shear line carries the reference state:
+#: ``CTT_STAGE shear h0 <m> R0 <m>``
+STAGE = "CTT_STAGE"
+#: the last stage is done (a solver that exits 0 without it stopped early)
+DONE = "CTT_DONE"
+WARNING = "CTT_WARNING"
+ISOTROPIC_DONE = "CTT_ISOTROPIC_DONE"
+MEMBRANE_INSTALLED = "CTT_MEMBRANE_INSTALLED"
+MEMBRANE_DONE = "CTT_MEMBRANE_DONE"
+BOND_BROKEN = "CTT_BOND_BROKEN"
+#: wall-clock stamps at stage boundaries (YADE; bench/bench_membrane.py)
+CLOCK = "CTT_CLOCK"
+#: the stages, in order (membrane only with the membrane boundary)
+STAGES = ("generation", "isotropic", "membrane", "shear")
+
+# --- the canonical result table (results.csv; orchestrator.parse.table defines each column) -----
+CANONICAL_COLUMNS = ["step", "time", "eps_a", "eps_r", "eps_v", "sigma_a", "sigma_r", "q", "p", "stress_ratio",
+                     "porosity", "void_ratio", "coordination", "inertia_number", "unbalanced", "wall_radius",
+                     "height", "stage"]
+
+
+def as_data() -> dict[str, Any]:
+    """The contract as plain data, for a driver that cannot import ctt (YADE's Python)."""
+    return {
+        "files": {"table_isotropic": TABLE_ISOTROPIC, "table_shear": TABLE_SHEAR, "table_membrane": TABLE_MEMBRANE,
+                  "contact_forces": CONTACT_FORCES_DUMP, "contacts": CONTACTS_DUMP, "particles": PARTICLES_DUMP,
+                  "generated": GENERATED_DUMP, "isotropic": ISOTROPIC_DUMP, "membrane": MEMBRANE_DUMP,
+                  "membrane_installed": MEMBRANE_INSTALLED_DUMP},
+        "raw_columns": RAW_COLUMNS, "membrane_table_columns": MEMBRANE_TABLE_COLUMNS,
+        "state_columns": STATE_COLUMNS, "particle_columns": PARTICLE_COLUMNS,
+        "contact_columns": CONTACT_COLUMNS, "force_columns": FORCE_COLUMNS,
+        "markers": {"stage": STAGE, "done": DONE, "warning": WARNING, "isotropic_done": ISOTROPIC_DONE,
+                    "membrane_installed": MEMBRANE_INSTALLED, "membrane_done": MEMBRANE_DONE,
+                    "bond_broken": BOND_BROKEN, "clock": CLOCK},
+    }

@@ -1,0 +1,60 @@
+"""The LIGGGHTS adapter: Debian's ``liggghts`` binary on a rendered deck (``liggghts -in in.triaxial``)."""
+
+from __future__ import annotations
+
+import os
+import shutil
+from typing import Any, Optional
+
+from orchestrator.core.errors import SolverNotFound
+from orchestrator.engines import contract
+from orchestrator.engines.base import Engine, SolverCommand
+from orchestrator.engines.liggghts import render
+
+#: Open MPI settings for a single-process run: no helper daemon, and only the self transport (one
+#: process talks to nobody). Open MPI's default start probes the machine's hardware and network
+#: for about 0.3 s; with these it takes about 0.03 s. Other MPI libraries ignore OMPI_* variables,
+#: and a variable the user has set is left alone.
+SINGLE_PROCESS_MPI_ENV = (("OMPI_MCA_ess_singleton_isolated", "1"), ("OMPI_MCA_pml", "ob1"),
+                          ("OMPI_MCA_btl", "self"))
+#: LIGGGHTS names a local dump's columns after the compute (pair/gran/local, c_pgs[i]) and cannot
+#: rename them; these are their names in the output contract
+DUMP_COLUMNS = {f"c_pgs[{i}]": name for i, name in enumerate(contract.CONTACT_COLUMNS, start=1)}
+#: the log file LIGGGHTS writes beside the deck
+LOG = "log.liggghts"
+
+
+class Liggghts(Engine):
+    name = "liggghts"
+    input_file = render.DECK
+    binary = "liggghts"
+    install_hint = ("install it with: sudo apt-get update && sudo apt-get install -y liggghts "
+                    "(or set CTT_LIGGGHTS to the binary)")
+    dump_columns = DUMP_COLUMNS
+    startup_version = r"LIGGGHTS \(Version ([^)]*)\)"
+    version_flag = "-h"
+    version_pattern = r"LIGGGHTS \(Version ([^)]*)\)"
+
+    def render(self, spec_dict: dict[str, Any], plan: Any, packing: Any, spec_hash: str,
+               membrane: Any = None) -> dict[str, str]:
+        return render.render(spec_dict, plan, packing, spec_hash, membrane)
+
+    def command(self, np: int = 1, deck: Optional[str] = None) -> SolverCommand:
+        """`liggghts -in deck`, under mpirun when np > 1; stdout line-buffered so errors survive."""
+        argv = [self.find(), "-in", deck or self.input_file]
+        if np > 1:
+            mpirun = shutil.which("mpirun")
+            if mpirun is None:
+                raise SolverNotFound("mpirun not found for --np > 1; install openmpi-bin")
+            argv = [mpirun, "--allow-run-as-root", "--oversubscribe", "-np", str(np), *argv]
+        stdbuf = shutil.which("stdbuf")
+        if stdbuf:
+            argv = [stdbuf, "-oL", *argv]
+        return SolverCommand(self.name, argv, (contract.TABLE_SHEAR, LOG),
+                             env=SINGLE_PROCESS_MPI_ENV if np == 1 else ())
+
+    def command_environment(self) -> dict[str, str]:
+        return {**dict(SINGLE_PROCESS_MPI_ENV), **os.environ}
+
+
+LIGGGHTS = Liggghts()
