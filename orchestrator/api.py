@@ -1,10 +1,13 @@
-"""The glue: spec file -> run directory with results (render, execute, parse, analyse)."""
+"""The glue: spec file -> run directory with results (render, execute, parse, analyse).
+
+Parsing, summarizing and writing a run's results is :mod:`orchestrator.results`; ``finish`` is
+imported from there (and stays importable from here).
+"""
 
 from __future__ import annotations
 
 import contextlib
 import hashlib
-import json
 import os
 import sys
 import time
@@ -12,22 +15,16 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Optional
 
-import pandas as pd
-import yaml
-
-from orchestrator.analysis import curves as analysis
 from orchestrator.plan import plausibility
-from orchestrator.report import plots
 from orchestrator.engines import MappingError, SolverCommand, check_engine, engine as engine_adapter
 from orchestrator.plan.prepare import prepare
-from orchestrator.core.errors import CttError, ParseError, SpecError, WriteFailed, printable, shown
+from orchestrator.core.errors import CttError, SpecError, WriteFailed, printable
 from orchestrator.plan.packing import PackingError
-from orchestrator.parse.table import parse_run
 from orchestrator.run.rundir import RunDir, run_dir_for
 from orchestrator.run.lock import recover_interrupted, run_lock
 from orchestrator.run.process import check_stop, describe_failure, execute
-from orchestrator.core.jsondata import json_safe
 from orchestrator.plan.membrane import membrane_setup
+from orchestrator.results import finish
 from orchestrator.spec.model import Spec
 from orchestrator.core.templating import template_source
 from orchestrator.spec.loading import merge, load_spec, parse_spec, spec_hash, spec_to_dict
@@ -90,56 +87,6 @@ def result_warnings(summary: dict) -> list[str]:
                    "into the sample (the bonded lattice opened under the cell pressure: stiffer bonds, smaller "
                    "membrane spheres or a lower sigma3; docs/method.md, flexible membrane)")
     return out
-
-
-def finish(run: RunDir, stdout: Optional[str] = None) -> tuple[pd.DataFrame, dict]:
-    """Parse a run directory and write results.csv, summary.json and plot.png.
-
-    Raises ParseError (and writes nothing) when the run has no shear rows to summarize, so a
-    good summary is never replaced by an error record.
-    """
-    try:
-        table = parse_run(run.path)
-        summary = analysis.summarize(table)
-    except CttError:
-        raise
-    except (OSError, ValueError, KeyError, TypeError, IndexError) as exc:  # a damaged or foreign directory
-        raise ParseError(f"{run.path}: cannot be summarized: {type(exc).__name__}: {shown(str(exc))}") from None
-    if "error" in summary:
-        raise ParseError(f"{run.path}: {summary['error']}: the test did not reach the shear stage")
-    summary.update(analysis.completion(table, _target_strain(run), _shear_done(run, stdout)))
-    from orchestrator.parse.membrane import has_membrane, membrane_profiles, membrane_summary, membrane_table
-
-    outputs: dict[str, str | bytes] = {"results.csv": table.to_csv(index=False)}
-    if has_membrane(run.path):
-        own = membrane_table(run.path, table)
-        outputs["membrane.csv"] = own.to_csv(index=False)
-        outputs["membrane_profile.csv"] = membrane_profiles(run.path, table).to_csv(index=False)
-        summary.update(membrane_summary(own, summary))
-    outputs["plot.png"] = plots.test_plot_png(table, run.path.name)
-    outputs["summary.json"] = json.dumps(json_safe(summary), indent=2) + "\n"
-    for name, data in outputs.items():
-        run.write_file(name, data)
-    return table, summary
-
-
-def _target_strain(run: RunDir) -> float:
-    """The target axial strain, from the run's normalized spec.yaml."""
-    try:
-        return float(yaml.safe_load((run.path / "spec.yaml").read_text())["stages"]["shear"]["target_axial_strain"])
-    except (OSError, KeyError, TypeError, ValueError, yaml.YAMLError) as exc:
-        raise ParseError(f"{run.path / 'spec.yaml'}: unreadable ({exc}): not a ctt run directory?") from None
-
-
-def _shear_done(run: RunDir, stdout: Optional[str] = None) -> bool:
-    """Whether the solver printed the end of its shear stage (both engines print ``CTT_DONE``);
-    ``stdout``: its text if the caller has read it already."""
-    if stdout is None:
-        try:
-            stdout = (run.path / "stdout.txt").read_text(errors="replace")
-        except OSError:
-            return False
-    return any(line.startswith("CTT_DONE") for line in stdout.splitlines())
 
 
 def _say(line: str) -> None:
@@ -221,7 +168,7 @@ def _run_locked(run: RunDir, spec: Spec, rendered: Rendered, command: SolverComm
         wall_start = time.perf_counter()
         solver_seconds = execute(run, command, timeout, on_poll=poll)
         close()
-        stdout = (run.path / "stdout.txt").read_text(errors="replace")
+        stdout = run.stdout() or ""
         try:
             _, summary = finish(run, stdout)
         except CttError as exc:

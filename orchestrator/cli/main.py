@@ -60,34 +60,34 @@ def _cmd_render(args: argparse.Namespace) -> int:
 
 def _cmd_run(args: argparse.Namespace) -> int:
     from orchestrator.api import run_spec
+    from orchestrator.run.rundir import PLOT, SUMMARY
 
     engines = list(ENGINE_NAMES) if args.engine == "both" else [args.engine]
     for engine in engines:
         run = run_spec(Path(args.spec), Path(args.runs_dir), engine=engine, force=args.force, quiet=args.quiet,
                        np=args.np, timeout=args.timeout)
-        summary = json.loads((run.path / "summary.json").read_text())
-        status = json.loads((run.path / "status.json").read_text())
+        summary, status = run.summary(), run.read_status()
         print(f"run directory: {run.path} ({status.get('engine')}, {status.get('solver_version')})")
         print(f"  peak q = {summary['peak_q'] / 1e3:.1f} kPa at εa = {100 * summary['eps_a_at_peak']:.2f} %, "
               f"φ_peak = {summary['friction_angle_peak_deg']:.1f}°, "
               f"E_initial = {summary['youngs_modulus_initial'] / 1e6:.1f} MPa")
-        print(f"  summary: {run.path / 'summary.json'}")
-        print(f"  plot:    {run.path / 'plot.png'}")
+        print(f"  summary: {run.path / SUMMARY}")
+        print(f"  plot:    {run.path / PLOT}")
         for warning in status.get("warnings") or []:
             print(f"  warning: {warning}", file=sys.stderr)
     return 0
 
 
 def _cmd_summarize(args: argparse.Namespace) -> int:
-    from orchestrator.api import finish
-    from orchestrator.run.rundir import RunDir
+    from orchestrator.results import finish
+    from orchestrator.run.rundir import SPEC, RunDir
     from orchestrator.run.lock import RunBusy, recover_interrupted, run_lock
 
     run = RunDir(Path(args.run_dir))
     if not run.path.is_dir():
         raise CttError(f"{run.path}: no such run directory")
-    if not (run.path / "spec.yaml").is_file():
-        raise CttError(f"{run.path}: not a ctt run directory (no spec.yaml)")
+    if not (run.path / SPEC).is_file():
+        raise CttError(f"{run.path}: not a ctt run directory (no {SPEC})")
     try:
         with run_lock(run, wait=False):
             interrupted = recover_interrupted(run)

@@ -19,11 +19,10 @@ from pathlib import Path
 from typing import Optional, Sequence
 
 import numpy as np
-import pandas as pd
 
 from orchestrator.analysis.curves import shear_rows, virgin_mask
 from orchestrator.core.errors import CttError, SpecError
-from orchestrator.run.rundir import run_dir_for
+from orchestrator.run.rundir import RunDir, run_dir_for
 from orchestrator.series.sweep import Member, Series, run_series
 from orchestrator.spec.model import Spec
 from orchestrator.engines import check_engine
@@ -87,9 +86,14 @@ class RunStats:
     wall_seconds: float = 0.0
 
 
+#: the columns of results.csv a curve is read from
+CURVE_COLUMNS = ("stage", "eps_a", "q", "eps_v")
+
+
 def read_curve(run_dir: Path) -> Curve:
-    """The virgin shear curve of a finished run directory (results.csv)."""
-    table = pd.read_csv(Path(run_dir) / "results.csv")
+    """The virgin shear curve of a finished run directory (results.csv; ParseError naming it
+    when it is missing or damaged)."""
+    table = RunDir(Path(run_dir)).results(CURVE_COLUMNS)
     shear = shear_rows(table)
     shear = shear[virgin_mask(shear["eps_a"].to_numpy())]
     return Curve(shear["eps_a"].to_numpy(float), shear["q"].to_numpy(float), shear["eps_v"].to_numpy(float))

@@ -27,16 +27,16 @@ import math
 import time
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any, Iterable, Optional, Sequence
+from typing import Any, Callable, Iterable, Optional, Sequence
 
 import numpy as np
 import pandas as pd
-import yaml
 
 from orchestrator.analysis import curves as analysis
 from orchestrator.core.errors import ParseError, SpecError
 from orchestrator.core.jsondata import json_safe
 from orchestrator.analysis.measured import MeasuredData, read_measured
+from orchestrator.run.rundir import RESULTS, SUMMARY, RunDir
 
 TEMPLATE = "report/compare.html.j2"
 
@@ -91,51 +91,50 @@ class RunData:
 # --------------------------------------------------------------------------- reading runs
 
 
+#: the columns of results.csv a comparison uses
+COLUMNS = ("eps_a", "q", "eps_v", "sigma_r", "porosity", "stage")
+
+
 def _read_run(path: Path) -> RunData:
-    path = Path(path)
-    results = path / "results.csv"
+    """One run directory for comparison; its metrics recomputed from results.csv."""
+    run = RunDir(Path(path))
+    path = run.path
     if not path.is_dir():
         raise SpecError([f"{path}: (run directory): no such directory; allowed: a run directory made by ctt run"])
-    if not results.is_file():
-        raise SpecError([f"{path}: (run directory): no results.csv; allowed: a run directory made by ctt run "
+    if not (path / RESULTS).is_file():
+        raise SpecError([f"{path}: (run directory): no {RESULTS}; allowed: a run directory made by ctt run "
                          f"(re-parse with: ctt summarize {path})"])
-    try:
-        table = pd.read_csv(results)
-    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
-        raise ParseError(f"{results}: cannot be read: {exc}") from None
-    missing = [c for c in ("eps_a", "q", "eps_v", "sigma_r", "porosity", "stage") if c not in table.columns]
-    if missing:
-        raise ParseError(f"{results}: column {missing[0]} is missing (not a ctt results table)")
+    table = run.results(COLUMNS)
     shear = analysis.shear_rows(table)
     if shear.empty:
-        raise ParseError(f"{results}: no shear-stage rows (the run stopped before shear?)")
-    try:
-        status = json.loads((path / "status.json").read_text())
-    except (FileNotFoundError, json.JSONDecodeError):
-        status = {}
-    try:
-        spec = yaml.safe_load((path / "spec.yaml").read_text()) or {}
-    except (FileNotFoundError, yaml.YAMLError):
-        spec = {}
+        raise ParseError(f"{path / RESULTS}: no shear-stage rows (the run stopped before shear?)")
+    status = run.read_status()
+    spec = _optional(run.spec_data) or {}
     engine = str(status.get("engine") or spec.get("engine") or "unknown")
     summary = analysis.summarize(table)
     warnings = []
     if status.get("state") != "finished":
         warnings.append(f"{path.name}: state is {status.get('state', 'unknown')!r}, not 'finished'"
                         + (f" ({status['reason']})" if status.get("reason") else ""))
-    try:
-        stored = json.loads((path / "summary.json").read_text())
-    except (FileNotFoundError, json.JSONDecodeError):
-        stored = None
+    stored = _optional(run.summary)
     if stored is not None:
         stale = [k for k, v in summary.items() if not _close(v, stored.get(k))]
         if stale:
-            warnings.append(f"{path.name}: summary.json differs from results.csv in {', '.join(stale)} "
-                            f"(the report uses results.csv; re-run ctt summarize)")
+            warnings.append(f"{path.name}: {SUMMARY} differs from {RESULTS} in {', '.join(stale)} "
+                            f"(the report uses {RESULTS}; re-run ctt summarize)")
     for line in status.get("warnings") or []:
         warnings.append(f"{path.name}: solver: {line}")
     return RunData(path=path, label=path.name, engine=engine, status=status, spec=spec, shear=shear,
                    summary=summary, warnings=tuple(warnings))
+
+
+def _optional(read: Callable[[], dict[str, Any]]) -> Optional[dict[str, Any]]:
+    """What a RunDir reader gives, or None when its file is missing or damaged (a comparison
+    needs only results.csv)."""
+    try:
+        return read()
+    except ParseError:
+        return None
 
 
 def _close(a: Any, b: Any) -> bool:
@@ -246,7 +245,7 @@ def misfit(run: RunData, measured: MeasuredData, measured_label: Optional[str] =
     steps = np.diff(eps_run)
     if np.any(steps <= 0):
         i = int(np.argmax(steps <= 0)) + 1
-        raise ParseError(f"{run.path / 'results.csv'}: shear eps_a does not increase at step "
+        raise ParseError(f"{run.path / RESULTS}: shear eps_a does not increase at step "
                          f"{run.shear['step'].iloc[i] if 'step' in run.shear else i}; cannot interpolate")
     lo = max(float(eps_run[0]), float(measured.eps_a[0]))
     hi = min(float(eps_run[-1]), float(measured.eps_a[-1]))

@@ -32,6 +32,7 @@ import yaml
 from orchestrator.core.errors import CttError
 from orchestrator.core.jsondata import json_safe
 from orchestrator.core.templating import render_template
+from orchestrator.run.rundir import RESULTS, STATUS, RunDir
 
 TEMPLATE = "report/report.html.j2"
 #: Monte Carlo points per snapshot (seed 000 uses 10^7).
@@ -59,18 +60,18 @@ def collect_members(path: Path) -> tuple[str, list[ReportMember], list[dict[str,
         entries = [(m, Path(m["run_dir"])) for m in record["members"] if m.get("run_dir")]
         failed = [m for m in record["members"] if m.get("state") != "finished"]
         title = f"series {record['name']}"
-    elif (path / "status.json").exists():
+    elif RunDir(path).status_path.exists():
         entries, failed, title = [({"member": 1, "state": "finished"}, path)], [], f"run {path.name}"
     else:
-        raise CttError(f"{path}: neither a series directory (series.json) nor a run directory (status.json)")
+        raise CttError(f"{path}: neither a series directory (series.json) nor a run directory ({STATUS})")
     members = []
     for entry, run_dir in entries:
-        if entry.get("state") != "finished" or not (run_dir / "results.csv").exists():
+        run = RunDir(run_dir)
+        if entry.get("state") != "finished" or not (run.path / RESULTS).exists():
             continue
-        spec = yaml.safe_load((run_dir / "spec.yaml").read_text())
-        status = json.loads((run_dir / "status.json").read_text())
-        members.append(ReportMember(run_dir.name, float(spec["stages"]["isotropic"]["sigma3"]),
-                                    pd.read_csv(run_dir / "results.csv"), run_dir, status, spec))
+        spec = run.spec_data()
+        members.append(ReportMember(run.path.name, float(spec["stages"]["isotropic"]["sigma3"]), run.results(),
+                                    run.path, run.read_status(), spec))
     if not members:
         raise CttError(f"{path}: no finished member to report on")
     members.sort(key=lambda m: m.sigma3)

@@ -1,7 +1,11 @@
 """Run directories named by a hash of the resolved spec, with a status file that never lies.
 
 ``runs/<name>-<hash8>/`` holds spec.yaml (normalized), the rendered inputs, the solver's
-stdout/stderr/log and ``status.json`` with state running/finished/failed and why.
+stdout/stderr/log and ``status.json`` with state running/finished/failed and why. This module
+is the one place that names ctt's own files of a run directory (the solver's are named in
+:mod:`orchestrator.engines.contract`) and the one place that reads them back: :class:`RunDir`'s
+readers (``spec_data``, ``spec``, ``plan``, ``read_status``, ``results``, ``summary``,
+``stdout``) say which file is missing or damaged in a one-line :class:`ParseError`.
 
 Every file ctt writes into a run directory goes through :meth:`RunDir.write_file`: written
 to a fresh temporary file (never through a symlink) and renamed over the target, so a reader
@@ -18,11 +22,30 @@ import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Union
+from typing import TYPE_CHECKING, Any, Optional, Sequence, Union
 
 import yaml
 
+from orchestrator.core.errors import ParseError
+from orchestrator.core.jsondata import json_safe
+from orchestrator.engines.contract import PLAN_JSON, STDOUT  # the solver's files: the engines' contract
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+    from orchestrator.spec.model import Spec
+
+# --- ctt's own files of a run directory ----------------------------------------------------------
+#: the normalized spec (what the directory's hash is made of)
+SPEC = "spec.yaml"
 STATUS = "status.json"
+#: the canonical table (orchestrator.parse.table), the summary of it, and its figure
+RESULTS = "results.csv"
+SUMMARY = "summary.json"
+PLOT = "plot.png"
+#: with a membrane: its own table per shear row, and its radius profiles
+MEMBRANE_CSV = "membrane.csv"
+MEMBRANE_PROFILE_CSV = "membrane_profile.csv"
 RESERVE = ".reserve"
 RESERVE_BYTES = 256 * 1024  # room for the last status writes of a run on a full disk
 _TEXT_FLAGS = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_CLOEXEC", 0)
@@ -30,6 +53,16 @@ _TEXT_FLAGS = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0
 
 def _now() -> str:
     return time.strftime("%Y-%m-%dT%H:%M:%S%z")
+
+
+def json_text(data: Any) -> str:
+    """``data`` as the JSON ctt writes: indented, NaN and infinities as null (never bare NaN)."""
+    return json.dumps(json_safe(data), indent=2, default=str, allow_nan=False) + "\n"
+
+
+def _why(exc: BaseException) -> str:
+    text = " ".join(str(exc).split())
+    return f"{type(exc).__name__}: {text[:200]}" if text else type(exc).__name__
 
 
 def write_file_atomic(path: Path, data: Union[str, bytes]) -> None:
@@ -75,23 +108,103 @@ class RunDir:
         return self.path.parent / ".locks" / f"{self.path.name}.lock"
 
     def read_status(self) -> dict[str, Any]:
-        """The status, or {} when none was written."""
+        """The status, or {} when none was written (or it is damaged: the next write replaces it)."""
         try:
-            return json.loads(self.status_path.read_text())
+            status = json.loads(self.status_path.read_text())
         except (FileNotFoundError, NotADirectoryError, json.JSONDecodeError, UnicodeDecodeError):
             return {}
+        return status if isinstance(status, dict) else {}
 
+    # ------------------------------------------------------------------ readers
+    def _read_text(self, name: str) -> tuple[Path, str]:
+        path = self.path / name
+        try:
+            return path, path.read_text()
+        except (FileNotFoundError, NotADirectoryError):
+            raise ParseError(f"{path}: missing: not a ctt run directory?") from None
+        except (OSError, ValueError) as exc:
+            raise ParseError(f"{path}: unreadable ({_why(exc)}): the run directory is damaged") from None
+
+    def _read_mapping(self, name: str) -> dict[str, Any]:
+        path, text = self._read_text(name)
+        try:
+            data = yaml.safe_load(text) if name.endswith((".yaml", ".yml")) else json.loads(text)
+        except (ValueError, yaml.YAMLError) as exc:
+            raise ParseError(f"{path}: unreadable ({_why(exc)}): the run directory is damaged") from None
+        if not isinstance(data, dict):
+            raise ParseError(f"{path}: unreadable (holds {type(data).__name__}, not a mapping): "
+                             "the run directory is damaged")
+        return data
+
+    def spec_data(self) -> dict[str, Any]:
+        """The normalized spec.yaml as written, a mapping (ParseError naming the file otherwise)."""
+        return self._read_mapping(SPEC)
+
+    def spec(self) -> "Spec":
+        """spec.yaml as a validated :class:`~orchestrator.spec.model.Spec` (ParseError when the
+        file is missing, damaged, or no longer a valid spec)."""
+        from pydantic import ValidationError
+
+        from orchestrator.spec.model import Spec
+
+        data = self.spec_data()
+        try:
+            return Spec.model_validate(data)
+        except ValidationError as exc:
+            first = exc.errors()[0]
+            where = ".".join(str(p) for p in first["loc"]) or "(top level)"
+            raise ParseError(f"{self.path / SPEC}: not a valid spec ({where}: {first['msg']}): "
+                             "made by another version of ctt?") from None
+
+    def plan(self) -> dict[str, Any]:
+        """plan.json, a mapping (ParseError naming the file otherwise)."""
+        return self._read_mapping(PLAN_JSON)
+
+    def summary(self) -> dict[str, Any]:
+        """summary.json, a mapping (ParseError naming the file otherwise; ``ctt summarize`` writes it)."""
+        return self._read_mapping(SUMMARY)
+
+    def results(self, columns: Sequence[str] = ()) -> "pd.DataFrame":
+        """results.csv, the canonical table; ParseError naming the file when it is missing,
+        damaged, or lacks one of ``columns``."""
+        import pandas as pd
+
+        path = self.path / RESULTS
+        try:
+            table = pd.read_csv(path)
+        except (FileNotFoundError, NotADirectoryError):
+            raise ParseError(f"{path}: missing: not a ctt run directory? (re-parse with: ctt summarize "
+                             f"{self.path})") from None
+        except (OSError, ValueError) as exc:
+            raise ParseError(f"{path}: unreadable ({_why(exc)}): the run directory is damaged") from None
+        missing = [c for c in columns if c not in table.columns]
+        if missing:
+            raise ParseError(f"{path}: column {missing[0]} is missing (not a ctt results table)")
+        return table
+
+    def stdout(self) -> Optional[str]:
+        """The solver's stdout (undecodable bytes replaced), or None when there is none."""
+        try:
+            return (self.path / STDOUT).read_text(errors="replace")
+        except OSError:
+            return None
+
+    # ------------------------------------------------------------------ writers
     def write_file(self, name: str, data: Union[str, bytes]) -> Path:
         """Write one file of the run directory atomically (never through a symlink)."""
         target = self.path / name
         write_file_atomic(target, data)
         return target
 
+    def write_json(self, name: str, data: Any) -> Path:
+        """Write ``data`` as strict JSON (NaN and infinities as null), atomically."""
+        return self.write_file(name, json_text(data))
+
     def write_status(self, **fields: Any) -> dict[str, Any]:
         """Merge ``fields`` into status.json, atomically. On a full disk the reserve is given back
         and the write tried once more (so that a run can still be recorded as failed)."""
-        status = {**self.read_status(), **fields, "updated": _now()}
-        text = json.dumps(status, indent=2, default=str) + "\n"
+        status = json_safe({**self.read_status(), **fields, "updated": _now()})
+        text = json_text(status)
         try:
             self.write_file(STATUS, text)
         except OSError as exc:
@@ -129,7 +242,7 @@ class RunDir:
     def write_inputs(self, files: dict[str, str], spec_dict: dict[str, Any]) -> None:
         """Write the normalized spec and the rendered files."""
         self.path.mkdir(parents=True, exist_ok=True)
-        self.write_file("spec.yaml", yaml.safe_dump(spec_dict, sort_keys=False))
+        self.write_file(SPEC, yaml.safe_dump(spec_dict, sort_keys=False))
         for name, text in files.items():
             self.write_file(name, text)
 

@@ -25,7 +25,6 @@ from __future__ import annotations
 import contextlib
 import hashlib
 import itertools
-import json
 import os
 import threading
 import time
@@ -39,6 +38,7 @@ import pandas as pd
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from orchestrator.core.errors import CttError, SpecError
+from orchestrator.run.rundir import RunDir, json_text, run_dir_for
 from orchestrator.run.process import StopRequest, clear_stop, request_stop, stop_reason, thread_stop
 from orchestrator.spec.model import Spec
 from orchestrator.engines import check_engine
@@ -274,10 +274,9 @@ def member_rows(series: Series, results: Sequence[dict[str, Any]]) -> pd.DataFra
                                "run_dir": result.get("run_dir")}
         run_dir = result.get("run_dir")
         if result["state"] == "finished" and run_dir:
-            summary = json.loads((Path(run_dir) / "summary.json").read_text())
-            status = json.loads((Path(run_dir) / "status.json").read_text())
-            row.update(summary)
-            row["solver_seconds"] = status.get("solver_seconds")
+            run = RunDir(Path(run_dir))
+            row.update(run.summary())
+            row["solver_seconds"] = run.read_status().get("solver_seconds")
         rows.append(row)
     return pd.DataFrame(rows)
 
@@ -285,7 +284,6 @@ def member_rows(series: Series, results: Sequence[dict[str, Any]]) -> pd.DataFra
 def check_distinct_directories(series: Series, runs_root: Path) -> None:
     """SpecError (before anything runs) if two members would share one run directory: the same
     spec twice, e.g. ``--set name=a,a``; one directory must never hold two solvers."""
-    from orchestrator.run.rundir import run_dir_for
     from orchestrator.spec.loading import spec_hash
 
     seen: dict[Path, Member] = {}
@@ -316,5 +314,5 @@ def run_series(series: Series, runs_root: Path, *, workers: Optional[int] = None
         "workers": None if dask else workers, "dask": dask, "np": np, "wall_seconds": time.time() - start,
         "members": [{"member": m.index, "values": m.values, **r} for m, r in zip(series.members, results)],
     }
-    (out / "series.json").write_text(json.dumps(record, indent=2, default=str) + "\n")
+    (out / "series.json").write_text(json_text(record))  # strict JSON: NaN as null
     return out

@@ -1,0 +1,127 @@
+"""A run's results from its solver outputs: parse, summarize, write (``ctt run`` and ``ctt summarize``).
+
+- :func:`parse_outputs`: the solver's files -> the canonical table (and, with a membrane, its
+  own tables); ParseError when there is nothing to summarize;
+- :func:`summarize_run`: the tables -> ``summary.json``'s numbers (the test's metrics, whether it
+  reached its target strain, the membrane's figures);
+- :func:`write_results`: results.csv, membrane.csv and membrane_profile.csv, plot.png and
+  summary.json into the run directory (each atomically; JSON without bare NaN).
+
+:func:`finish` is the three in turn. It sits above parse, analysis and report (it draws the plot),
+beside :mod:`orchestrator.api`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Optional
+
+import pandas as pd
+
+from orchestrator.analysis import curves as analysis
+from orchestrator.core.errors import CttError, ParseError, shown
+from orchestrator.engines.contract import DONE
+from orchestrator.parse.table import parse_run
+from orchestrator.report import plots
+from orchestrator.run.rundir import MEMBRANE_CSV, MEMBRANE_PROFILE_CSV, PLOT, RESULTS, SPEC, SUMMARY, RunDir
+
+#: what a damaged or foreign directory makes the parser or the analysis raise
+_DAMAGED = (OSError, ValueError, KeyError, TypeError, IndexError)
+
+
+@dataclass(frozen=True)
+class Outputs:
+    """A run's parsed outputs: the canonical table and, with a flexible membrane, the membrane's
+    own table per shear row (membrane.csv) and its radius profiles (membrane_profile.csv)."""
+
+    table: pd.DataFrame
+    membrane: Optional[pd.DataFrame] = None
+    membrane_profile: Optional[pd.DataFrame] = None
+
+
+def _no_shear(run: RunDir) -> ParseError:
+    return ParseError(f"{run.path}: no shear rows: the test did not reach the shear stage")
+
+
+def _damaged(run: RunDir, exc: BaseException) -> ParseError:
+    return ParseError(f"{run.path}: cannot be summarized: {type(exc).__name__}: {shown(str(exc))}")
+
+
+def parse_outputs(run: RunDir) -> Outputs:
+    """Parse the solver's outputs; ParseError (nothing written) when they cannot be read or hold
+    no shear rows, so a good summary is never replaced by an error record."""
+    from orchestrator.parse.membrane import has_membrane, membrane_profiles, membrane_table
+
+    try:
+        table = parse_run(run.path)
+        if analysis.shear_rows(table).empty:
+            raise _no_shear(run)
+    except CttError:
+        raise
+    except _DAMAGED as exc:
+        raise _damaged(run, exc) from None
+    if not has_membrane(run.path):
+        return Outputs(table)
+    return Outputs(table, membrane_table(run.path, table), membrane_profiles(run.path, table))
+
+
+def summarize_run(run: RunDir, outputs: Outputs, stdout: Optional[str] = None) -> dict[str, Any]:
+    """summary.json's content: the test's metrics (:func:`orchestrator.analysis.curves.summarize`),
+    how far the shear got against the spec's target strain, and the membrane's figures.
+    ``stdout``: the solver's stdout if the caller has read it already."""
+    from orchestrator.parse.membrane import membrane_summary
+
+    try:
+        summary = analysis.summarize(outputs.table)
+    except _DAMAGED as exc:
+        raise _damaged(run, exc) from None
+    if "error" in summary:
+        raise _no_shear(run)
+    summary.update(analysis.completion(outputs.table, target_strain(run), shear_done(run, stdout)))
+    if outputs.membrane is not None:
+        summary.update(membrane_summary(outputs.membrane, summary))
+    return summary
+
+
+def write_results(run: RunDir, outputs: Outputs, summary: dict[str, Any]) -> None:
+    """Write results.csv, the membrane's tables, plot.png and summary.json (in this order, each
+    atomically; summary.json last, so that it is there only with the files it summarizes)."""
+    files: dict[str, str | bytes] = {RESULTS: outputs.table.to_csv(index=False)}
+    if outputs.membrane is not None:
+        files[MEMBRANE_CSV] = outputs.membrane.to_csv(index=False)
+    if outputs.membrane_profile is not None:
+        files[MEMBRANE_PROFILE_CSV] = outputs.membrane_profile.to_csv(index=False)
+    files[PLOT] = plots.test_plot_png(outputs.table, run.path.name)
+    for name, data in files.items():
+        run.write_file(name, data)
+    run.write_json(SUMMARY, summary)
+
+
+def finish(run: RunDir, stdout: Optional[str] = None) -> tuple[pd.DataFrame, dict[str, Any]]:
+    """Parse a run directory and write results.csv, summary.json and plot.png (and, with a
+    membrane, membrane.csv and membrane_profile.csv); return the table and the summary.
+
+    Raises ParseError (and writes nothing) when the run has no shear rows to summarize.
+    """
+    outputs = parse_outputs(run)
+    summary = summarize_run(run, outputs, stdout)
+    write_results(run, outputs, summary)
+    return outputs.table, summary
+
+
+def target_strain(run: RunDir) -> float:
+    """The target axial strain, from the run's normalized spec.yaml (ParseError naming it otherwise)."""
+    data = run.spec_data()
+    try:
+        return float(data["stages"]["shear"]["target_axial_strain"])
+    except (KeyError, TypeError, ValueError) as exc:
+        raise ParseError(f"{run.path / SPEC}: unreadable (no stages.shear.target_axial_strain: "
+                         f"{type(exc).__name__}): not a ctt run directory?") from None
+
+
+def shear_done(run: RunDir, stdout: Optional[str] = None) -> bool:
+    """Whether the solver printed the end of its shear stage (both engines print ``CTT_DONE``);
+    ``stdout``: its text if the caller has read it already."""
+    if stdout is None:
+        stdout = run.stdout() or ""
+    return any(line.startswith(DONE) for line in stdout.splitlines())
