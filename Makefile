@@ -32,6 +32,7 @@ bench: setup
 	$(PYTHON) bench/bench_yade.py
 
 # ctt diagnose: the full hidden-effect matrix (every usable library effect at two strengths, null
-# cases, effects left out of the library) on the smoke sample; prints named against true effects.
+# cases, effects left out of the library) on the smoke sample; prints named against true effects
+# and writes docs/validation/diagnosis-matrix.md (stamped with the commit, date and machine).
 validate-diagnose: setup
-	$(PYTHON) -m orchestrator.diagnose.validate --out runs/validate-diagnose
+	$(PYTHON) -m orchestrator.diagnose.matrix --out runs/validate-diagnose --write-docs
