@@ -42,6 +42,15 @@ RAW_COLUMNS = ["step", "z_top", "z_bottom", "wall_radius", "force_top", "force_b
                "contact_ends", "force_sq_sum", "kinetic_energy"]
 #: columns of table_membrane.txt: the axial force the membrane carries between the platens (N)
 MEMBRANE_TABLE_COLUMNS = ["step", "axial_force", "intact_bonds"]
+#: columns of table_membrane.txt of an engine that measures the grains' forces on the membrane
+#: in-process (:attr:`orchestrator.engines.base.Engine.membrane_forces_in_table`; YADE):
+#: axial_force is then the membrane's own, the end rows' grain load apart (N, pushing the top row
+#: up / the bottom row down), the grains' outward radial force on all membrane spheres (N), the
+#: pressure the free rows transmit to the grains (Pa). An engine that cannot (LIGGGHTS) writes
+#: MEMBRANE_TABLE_COLUMNS with the end rows' total axial force, and ctt measures the rest from
+#: contact_forces.dump, which then has MEMBRANE_FORCE_COLUMNS
+MEMBRANE_MEASURED_COLUMNS = ["step", "axial_force", "grain_force_top_row", "grain_force_bottom_row", "radial_force",
+                             "transmitted_pressure", "intact_bonds"]
 
 # --- dumps (LAMMPS text format: ITEM: TIMESTEP / NUMBER OF ... / BOX BOUNDS / ATOMS or ENTRIES) ---
 STATE_COLUMNS = ["id", "type", "x", "y", "z", "radius"]
@@ -52,6 +61,9 @@ PARTICLE_COLUMNS = ["id", "type", "x", "y", "z", "radius", "vx", "vy", "vz", "fx
 CONTACT_COLUMNS = ["x1", "y1", "z1", "x2", "y2", "z2", "id1", "id2", "periodic", "fx", "fy", "fz",
                    "fnx", "fny", "fnz", "ftx", "fty", "ftz"]
 FORCE_COLUMNS = ["fx", "fy", "fz"]
+#: contact_forces.dump of a membrane run whose engine leaves the membrane's forces to ctt: both
+#: centres, both ids, the force on grain 1
+MEMBRANE_FORCE_COLUMNS = ["x1", "y1", "z1", "x2", "y2", "z2", "id1", "id2", "fx", "fy", "fz"]
 
 # --- marker lines on the solver's stdout ---------------------------------------------------------
 #: ``CTT_STAGE <name>`` at the start of each stage; the shear line carries the reference state:
@@ -83,8 +95,10 @@ def as_data() -> dict[str, Any]:
                   "generated": GENERATED_DUMP, "isotropic": ISOTROPIC_DUMP, "membrane": MEMBRANE_DUMP,
                   "membrane_installed": MEMBRANE_INSTALLED_DUMP},
         "raw_columns": RAW_COLUMNS, "membrane_table_columns": MEMBRANE_TABLE_COLUMNS,
+        "membrane_measured_columns": MEMBRANE_MEASURED_COLUMNS,
         "state_columns": STATE_COLUMNS, "particle_columns": PARTICLE_COLUMNS,
         "contact_columns": CONTACT_COLUMNS, "force_columns": FORCE_COLUMNS,
+        "membrane_force_columns": MEMBRANE_FORCE_COLUMNS,
         "markers": {"stage": STAGE, "done": DONE, "warning": WARNING, "isotropic_done": ISOTROPIC_DONE,
                     "membrane_installed": MEMBRANE_INSTALLED, "membrane_done": MEMBRANE_DONE,
                     "bond_broken": BOND_BROKEN, "clock": CLOCK},

@@ -10,6 +10,7 @@ from orchestrator.core.errors import SolverNotFound
 from orchestrator.engines import contract
 from orchestrator.engines.base import Engine, SolverCommand
 from orchestrator.engines.liggghts import render
+from orchestrator.engines.liggghts.context import DUMP_COLUMNS
 
 #: Open MPI settings for a single-process run: no helper daemon, and only the self transport (one
 #: process talks to nobody). Open MPI's default start probes the machine's hardware and network
@@ -17,9 +18,6 @@ from orchestrator.engines.liggghts import render
 #: and a variable the user has set is left alone.
 SINGLE_PROCESS_MPI_ENV = (("OMPI_MCA_ess_singleton_isolated", "1"), ("OMPI_MCA_pml", "ob1"),
                           ("OMPI_MCA_btl", "self"))
-#: LIGGGHTS names a local dump's columns after the compute (pair/gran/local, c_pgs[i]) and cannot
-#: rename them; these are their names in the output contract
-DUMP_COLUMNS = {f"c_pgs[{i}]": name for i, name in enumerate(contract.CONTACT_COLUMNS, start=1)}
 #: the log file LIGGGHTS writes beside the deck
 LOG = "log.liggghts"
 
