@@ -9,11 +9,17 @@ base runs are computed once. Prints (and writes to ``OUT/matrix.md`` and ``matri
 table of named against true effects, the q gaps, solver runs and wall times.
 
     python -m orchestrator.diagnose.matrix [--out DIR] [--sigma3 60e3 100e3 140e3] [--quick]
+
+With ``--write-docs`` it also writes the results page ``docs/validation/diagnosis-matrix.md``,
+stamped with the commit, the date and the machine (:mod:`orchestrator.core.provenance`);
+``--docs-only`` rewrites that page from ``OUT/matrix.csv`` without running anything (or, with no
+finished matrix there, as "not yet measured").
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -21,6 +27,7 @@ from typing import Any, Optional
 
 import pandas as pd
 
+from orchestrator.core import provenance
 from orchestrator.run.process import sigterm_stops_solvers
 from orchestrator.spec.loading import load_spec, rebuild
 from orchestrator.diagnose.effects import LIBRARY
@@ -181,6 +188,43 @@ def run_matrix(spec_path: Path, out: Path, sigma3: list[float], quick: bool = Fa
     return pd.DataFrame(rows)
 
 
+#: the results page of the matrix (written with --write-docs), relative to the checkout
+DOCS_PAGE = Path("docs/validation/diagnosis-matrix.md")
+ROOT = Path(__file__).resolve().parents[2]
+PAGE_WRITER = "python -m orchestrator.diagnose.matrix --write-docs (make validate-diagnose)"
+
+
+def docs_page(page: Path, out: Path) -> Path:
+    """Write the matrix's results page from ``out``'s matrix.csv and provenance.json (the stamp
+    taken when that matrix started), or a "not yet measured" page when there is none."""
+    table_path, stamp_path = out / "matrix.csv", out / "provenance.json"
+    if not (table_path.is_file() and stamp_path.is_file()):
+        return provenance.write_page(page, "The diagnosis validation matrix", PAGE_WRITER, [
+            "Not yet measured. `make validate-diagnose` (hours on two cores) runs every case of",
+            "`orchestrator/diagnose/matrix.py` and writes this page; docs/diagnosis.md describes the cases."])
+    record = json.loads(stamp_path.read_text())
+    table = pd.read_csv(table_path, keep_default_na=False)
+    ok = int(table["outcome"].astype(str).str.startswith(("correct", "ambiguous")).sum())
+
+    def num(value: Any, digits: str = ".1f") -> str:
+        return "–" if value in ("", None) else format(float(value), digits)
+
+    body = ["| case | hidden (true) | left out | named | verdict | outcome | RMS q calibrated → extended (kPa) "
+            "| shrink | noise RMS (kPa) | runs started | diagnose (s) |", "|" + " --- |" * 11]
+    for row in table.to_dict("records"):
+        named = row["verdict"] == "effect"
+        gap = f"{num(row['rms_q_base_kPa'])} → {num(row['rms_q_final_kPa'])}" if named else num(row["rms_q_base_kPa"])
+        shrink = f"{100 * float(row['q_gap_shrink']):.0f} %" if named else "–"
+        body.append(f"| {row['case']} | {row['true']} | {row['excluded'] or '–'} | {row['named']} | "
+                    f"{row['verdict']} ({row['confidence']}) | {row['outcome']} | {gap} | {shrink} | "
+                    f"{num(row['rms_q_noise_kPa'])} | {row['runs_started']} | {num(row['diagnose_s'], '.0f')} |")
+    body += ["", f"{ok} of {len(table)} cases correct or flagged. Columns: docs/diagnosis.md (the validation "
+             "matrix); every case's report is in the matrix's output folder."]
+    settings = [(k, str(v)) for k, v in record.get("settings", {}).items()]
+    return provenance.write_page(page, "The diagnosis validation matrix", PAGE_WRITER, body,
+                                 provenance.Provenance.from_dict(record["stamp"]), settings)
+
+
 def _has_tabulate() -> bool:
     try:
         import tabulate  # noqa: F401
@@ -209,10 +253,29 @@ def main(argv: Optional[list[str]] = None) -> int:
     parser.add_argument("--specimens", type=int, default=MATRIX_SPECIMENS,
                         help=f"replicate truth specimens per test (default {MATRIX_SPECIMENS}), for the cases "
                              "that do not set their own")
+    parser.add_argument("--write-docs", nargs="?", const=str(ROOT / DOCS_PAGE), default=None, metavar="PAGE",
+                        help=f"also write the results page (default {DOCS_PAGE})")
+    parser.add_argument("--docs-only", action="store_true",
+                        help="run nothing: rewrite the --write-docs page from OUT/matrix.csv")
     args = parser.parse_args(argv)
     out = Path(args.out)
+    if args.docs_only:
+        print(f"wrote {docs_page(Path(args.write_docs or ROOT / DOCS_PAGE), out)}")
+        return 0
     out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
+    if args.write_docs:  # the stamp names the code that runs: taken now, written with the table
+        from orchestrator.engines import engine
+
+        solver = load_spec(Path(args.spec)).engine
+        stamp = provenance.collect(ROOT, {solver: engine(solver).solver_version()})
+        settings = {"spec": args.spec, "σ3 (Pa)": " ".join(f"{v:g}" for v in args.sigma3),
+                    "specimens": args.specimens, "truth scale": args.truth_scale,
+                    "refit iterations": args.refit_iterations, "gap seeds": args.gap_seeds,
+                    "workers": args.workers or "all cores", "cases": " ".join(args.only) if args.only else
+                    ("strong strengths only (--quick)" if args.quick else "all")}
+        (out / "provenance.json").write_text(json.dumps({"stamp": stamp.to_dict(), "settings": settings},
+                                                        ensure_ascii=False, indent=1) + "\n")
     with sigterm_stops_solvers():  # a killed matrix stops its solvers (no orphans), statuses say why
         table = run_matrix(Path(args.spec), out, args.sigma3, args.quick, args.only, args.workers,
                            args.truth_scale, Options(refit_iterations=args.refit_iterations,
@@ -224,6 +287,11 @@ def main(argv: Optional[list[str]] = None) -> int:
     ok = table["outcome"].str.startswith(("correct", "ambiguous")).sum()
     print(f"\n{ok} of {len(table)} cases correct or flagged; total {time.perf_counter() - start:.0f} s; "
           f"table in {out / 'matrix.md'}")
+    if args.write_docs:
+        record = json.loads((out / "provenance.json").read_text())
+        record["settings"]["wall time (s)"] = f"{time.perf_counter() - start:.0f}"
+        (out / "provenance.json").write_text(json.dumps(record, ensure_ascii=False, indent=1) + "\n")
+        print(f"wrote {docs_page(Path(args.write_docs), out)}")
     return 0
 
 
