@@ -3,13 +3,18 @@
 Standard library only, Python 3.9 syntax: YADE's system Python imports this file from the run
 directory, ctt imports it as ``orchestrator.control.membrane``.
 
-- ``radial_pressure_load``: the cell pressure as a radial force per free membrane sphere (the
-  approximation both engines apply, seed 000 §3; LIGGGHTS' ``fix addforce v_mfx v_mfy``, YADE's
-  ``addF`` each control interval).
-- ``pressure_coefficient``: the scalar part of it, 2 sin(π/n), which the LIGGGHTS deck writes out.
-- ``membrane_unbalance`` / ``membrane_settled``: the "settled" criterion (spec
-  ``boundary.membrane.tolerance``): the free membrane's radial unbalanced force over the
-  cell-pressure load on it (LIGGGHTS' ``c_mfr/c_mpr``) below the tolerance.
+- The cell pressure on the membrane (seed 000 §3, Eq. 1): :func:`nodal_pressure_forces` is the
+  exact rule on the triangles of the inner surface, a third of each triangle's force to each
+  vertex (YADE applies it every control interval); :func:`radial_pressure_load` its atom-style
+  approximation, a radial force per free sphere (LIGGGHTS' ``fix addforce v_mfx v_mfy``; the
+  parser measures its error against the exact rule), with :func:`pressure_coefficient` the part
+  the LIGGGHTS deck writes out.
+- The "settled" criterion of the membrane stage (spec ``boundary.equilibration_tolerance``):
+  the free membrane's net radial force (settling drag left out) over the cell-pressure load on
+  it, below the tolerance (:func:`radial_unbalance`, :func:`membrane_unbalance`,
+  :func:`membrane_settled`; LIGGGHTS' ``abs(c_mfr/c_mpr)``).
+
+Positions and forces are (x, y, z) sequences; the membrane's axis is the z axis.
 """
 import math
 
@@ -32,9 +37,62 @@ def radial_pressure_load(inner_rho, n_around, row_rise, sigma3):
     return c * inner_rho
 
 
+def axial_radius(point):
+    """Distance of a point from the z axis."""
+    return math.hypot(point[0], point[1])
+
+
+def inner_points(centres, half):
+    """The membrane's inner surface at each sphere: the centre moved towards the axis by ``half``
+    (half a sphere diameter), where the cell pressure meets the grains."""
+    out = []
+    for c in centres:
+        rho = axial_radius(c)
+        out.append((c[0] - half * c[0] / rho, c[1] - half * c[1] / rho, c[2]))
+    return out
+
+
+def nodal_pressure_forces(points, triangles, sigma3):
+    """Seed 000 Eq. 1 with the 1/3: F_i = -sigma3 Σ_j n_j A_j / 3 over the triangles j at vertex i
+    (``points`` the inner surface, ``triangles`` vertex index triples oriented outwards); a list
+    of (fx, fy, fz), pointing inwards for an outward-oriented surface."""
+    nodal = [[0.0, 0.0, 0.0] for _ in points]
+    doubled = []  # 2 A n of each triangle
+    for i, j, k in triangles:
+        p0, p1, p2 = points[i], points[j], points[k]
+        a = (p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2])
+        b = (p2[0] - p0[0], p2[1] - p0[1], p2[2] - p0[2])
+        doubled.append((a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]))
+    for corner in range(3):  # one corner at a time, the triangles in order
+        for tri, n in zip(triangles, doubled):
+            node = nodal[tri[corner]]
+            node[0] += n[0]
+            node[1] += n[1]
+            node[2] += n[2]
+    factor = -sigma3 / 6.0  # (2 A n) / 2 per triangle, a third to each vertex, inward
+    return [(f[0] * factor, f[1] * factor, f[2] * factor) for f in nodal]
+
+
+def radial_components(vectors, centres):
+    """Each vector's component along the inward radial unit vector at its sphere's centre (a
+    positive value pushes the sphere towards the axis)."""
+    return [-(v[0] * c[0] + v[1] * c[1]) / axial_radius(c) for v, c in zip(vectors, centres)]
+
+
+def radial_unbalance(centres, forces, velocities, drag):
+    """The net outward radial force on the given membrane spheres (N): each sphere's resultant
+    force with the settling drag ``-drag v`` added back (a membrane moving at its drag-limited
+    speed is not in equilibrium), projected on the outward radial unit vector (LIGGGHTS ``c_mfr``)."""
+    total = 0.0
+    for c, f, v in zip(centres, forces, velocities):
+        rho = math.sqrt(c[0] * c[0] + c[1] * c[1]) + 1.0e-300
+        total += ((f[0] + drag * v[0]) * c[0] + (f[1] + drag * v[1]) * c[1]) / rho
+    return total
+
+
 def membrane_unbalance(radial_unbalanced, pressure_load):
     """|net radial force on the free membrane spheres| over the cell-pressure load on them
-    (LIGGGHTS ``abs(c_mfr/c_mpr)``); inf when there is no load."""
+    (LIGGGHTS ``abs(c_mfr/c_mpr)``); inf without load."""
     if pressure_load == 0.0:
         return float("inf")
     return abs(radial_unbalanced / pressure_load)

@@ -1,7 +1,12 @@
-"""YADE rendering: a self-contained script (template) plus params.json (every number).
+"""YADE rendering: the driver and the control rules (package files, copied verbatim) plus
+params.json (every number, and the output contract).
 
-YADE runs its own system Python, which cannot import ctt, so the script only reads data:
-params.json holds the plan's numbers mapped onto YADE's classes, and the grains.
+YADE runs its own system Python, which cannot import ctt, so the driver only reads data:
+params.json holds the plan's numbers mapped onto YADE's classes, the grains and the output
+contract (orchestrator.engines.contract.as_data()). The run directory gets the driver
+(orchestrator/engines/yade/driver.py) as ``triaxial.py`` and each control module
+(orchestrator/control/<name>.py) as ``ctt_control_<name>.py``, which the driver imports; no
+spec value is ever pasted into code.
 
 Contact law mapping (linear law; LIGGGHTS `hooke/stiffness` with absolute viscous damping):
 YADE's ``ViscElMat``/``ViscElPhys`` is the same spring-dashpot with a Coulomb cap, its normal
@@ -35,18 +40,23 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from orchestrator import control
+from orchestrator.control import schedule
+from orchestrator.engines import contract
 from orchestrator.engines.base import MappingError
 from orchestrator.plan.membrane import MEMBRANE_JSON, MembraneSetup
 from orchestrator.plan.build import Plan
-from orchestrator.core.templating import render_template
 from orchestrator.plan.prepare import PreparedPacking
 
 SCRIPT = "triaxial.py"
 PARAMS = "params.json"
+#: the driver, copied into the run directory as SCRIPT
+DRIVER = Path(__file__).with_name("driver.py")
 #: Number of flat panels of the polygonal lateral wall.
 WALL_PANELS = 48
 #: Growth is applied in this many multiplicative steps (utils.growParticles).
@@ -184,7 +194,7 @@ def params(spec_dict: dict[str, Any], plan: Plan, packing: PreparedPacking, spec
         mats["damping_mismatch"] = 0.0
         betan = mats["betan"]
     factor = equal_area_factor()
-    growth_calls = max(1, min(GROWTH_CALLS, plan.growth_steps // SAMPLE_EVERY)) if plan.growth_steps else 0
+    growth_calls = schedule.growth_calls(plan.growth_steps, GROWTH_CALLS, SAMPLE_EVERY)
     return {
         "name": spec_dict["name"], "spec_hash": spec_hash,
         "timestep": plan.timestep, "verlet_distance": plan.skin, "density": spec_dict["particles"]["density"],
@@ -205,7 +215,7 @@ def params(spec_dict: dict[str, Any], plan: Plan, packing: PreparedPacking, spec
         "settle_steps": plan.settle_steps, "gravity": plan.gravity,
         "approach_steps": plan.approach_steps, "approach_clearance": plan.approach_clearance,
         "control_interval": plan.control_interval,
-        "sample_every": SAMPLE_EVERY if plan.control_interval % SAMPLE_EVERY == 0 else 1,
+        "sample_every": schedule.sample_period(plan.control_interval, SAMPLE_EVERY),
         "output_steps": plan.output_steps, "snapshot_steps": plan.snapshot_steps,
         "iso_max_chunks": plan.iso_max_chunks, "shear_chunks": plan.shear_chunks,
         "shear_phases": plan.shear_phases,
@@ -215,6 +225,7 @@ def params(spec_dict: dict[str, Any], plan: Plan, packing: PreparedPacking, spec
         "strain_rate": plan.strain_rate, "d_mean": plan.d_mean, "n_particles": plan.n_particles,
         "box": plan.box,
         "membrane": membrane_params(membrane, plan),
+        "contract": contract.as_data(),
     }
 
 
@@ -241,12 +252,23 @@ def membrane_params(setup: MembraneSetup | None, plan: Plan) -> dict[str, Any] |
 def render(spec_dict: dict[str, Any], plan: Plan, packing: PreparedPacking, spec_hash: str,
            membrane: MembraneSetup | None = None) -> dict[str, str]:
     """All input files of a YADE run, as {file name: text}."""
-    script = render_template("yade/triaxial.py.j2", name=spec_dict["name"], spec_hash=spec_hash, params=PARAMS)
     files = {
-        SCRIPT: script,
+        SCRIPT: DRIVER.read_text(),
+        **package_copies(),
         PARAMS: json.dumps(params(spec_dict, plan, packing, spec_hash, membrane), indent=1) + "\n",
         "plan.json": json.dumps(plan.to_dict(), indent=2) + "\n",
     }
     if membrane is not None:
         files[MEMBRANE_JSON] = json.dumps(membrane.to_json()) + "\n"
     return files
+
+
+def control_files() -> dict[str, Path]:
+    """{run-directory name: package file} of the control modules the driver imports."""
+    folder = Path(control.__file__).parent
+    return {f"{control.RUN_DIR_PREFIX}{name}.py": folder / f"{name}.py" for name in control.MODULES}
+
+
+def package_copies() -> dict[str, str]:
+    """The control modules as run-directory files (the driver itself is SCRIPT)."""
+    return {name: path.read_text() for name, path in control_files().items()}

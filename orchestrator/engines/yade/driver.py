@@ -1,37 +1,68 @@
-# ctt {{ name }} ({{ spec_hash }}): conventional triaxial test for YADE, rendered by ctt -- re-render, do not edit.
-# Run with: yade -n -x triaxial.py   (YADE's own Python; every number is read from {{ params }}).
-# Stages: generation -> servo-controlled isotropic compression -> strain-controlled shear.
-# Outputs use the file formats of ctt's LIGGGHTS deck, so one parser reads both engines:
-# table_isotropic.txt / table_shear.txt (raw forces and geometry), LAMMPS-style dumps, CTT_* markers.
+"""ctt's conventional triaxial test for YADE (seed 000; the stages of docs/method.md).
+
+This file is package code that ctt copies, unchanged, into every YADE run directory as
+``triaxial.py``, next to ``params.json`` and the control rules (``ctt_control_*.py``, copies of
+orchestrator/control). Run there with ``yade -n -x triaxial.py``: YADE's own system Python
+(3.9 syntax, standard library and yade only; it never imports ctt).
+
+Every number comes from params.json (orchestrator.engines.yade.render.params), the output
+contract too (``params["contract"]``, orchestrator.engines.contract.as_data()): file names, raw
+table columns, dump column names and marker strings; so the outputs are those of ctt's LIGGGHTS
+deck and one parser reads both engines. The control rules (servos, the Lamé wall, stop tests,
+Eq. 7, schedules, the membrane's pressure and settled criterion) are the shared functions of
+orchestrator/control; this file measures the scene, applies them and writes the outputs.
+
+Stages: generation -> servo-controlled isotropic compression -> (membrane) -> strain-controlled
+shear.
+"""
 import json
 import math
 import os
 import sys
-import traceback
 import time
+import traceback
 
-from yade import *  # noqa: F401,F403  (O, engines, utils are also builtins under `yade -x`)
-from yade import utils
+if __name__ == "__main__":  # yade -x triaxial.py: the control rules are files of the run directory
+    sys.path.insert(0, os.path.dirname(os.path.abspath(sys.argv[0])))
 
-RAW_COLUMNS = "step z_top z_bottom wall_radius force_top force_bottom force_radial contact_ends force_sq_sum kinetic_energy"
-PARTICLE_HEADER = "id type x y z radius vx vy vz fx fy fz omegax omegay omegaz"
-CONTACT_HEADER = " ".join("c_pgs[%d]" % i for i in range(1, 19))
-FORCE_HEADER = "c_pgs[10] c_pgs[11] c_pgs[12]"
+from yade import (  # noqa: E402  (O and the classes are builtins under `yade -x`; imported for clarity)
+    Bo1_Box_Aabb, Bo1_Sphere_Aabb, Bo1_Wall_Aabb, CohFrictMat, ForceResetter, FrictMat, Ig2_Box_Sphere_ScGeom,
+    Ig2_Sphere_Sphere_ScGeom, Ig2_Sphere_Sphere_ScGeom6D, Ig2_Wall_Sphere_ScGeom, InsertionSortCollider,
+    InteractionLoop, Ip2_CohFrictMat_CohFrictMat_CohFrictPhys, Ip2_FrictMat_FrictMat_FrictPhys,
+    Ip2_FrictMat_FrictMat_MindlinPhys, Ip2_ViscElMat_ViscElMat_ViscElPhys, Law2_ScGeom6D_CohFrictPhys_CohesionMoment,
+    Law2_ScGeom_FrictPhys_CundallStrack, Law2_ScGeom_MindlinPhys_Mindlin, Law2_ScGeom_ViscElPhys_Basic,
+    LinearDragEngine, MatchMaker, NewtonIntegrator, O, PyRunner, Quaternion, Vector3, ViscElMat, utils,
+)
+
+import ctt_control_lame as lame  # noqa: E402
+import ctt_control_membrane as membrane  # noqa: E402
+import ctt_control_schedule as schedule  # noqa: E402
+import ctt_control_servo as servo  # noqa: E402
+import ctt_control_stop as stop  # noqa: E402
+import ctt_control_unbalance as unbalance  # noqa: E402
+
+#: the parameter file (orchestrator.engines.yade.render.PARAMS)
+PARAMS = "params.json"
 
 
 def say(text):
+    """A line on stdout; a wall-clock stamp after stage boundaries (bench/bench_membrane.py)."""
+    markers = C["markers"]
     print(text)
-    if text.startswith(("CTT_STAGE", "CTT_DONE")):  # wall clock at stage boundaries (bench/bench_membrane.py)
-        print("CTT_CLOCK step %d wall %.6f" % (O.iter, time.time()))
+    if text.startswith((markers["stage"], markers["done"])):
+        print("%s step %d wall %.6f" % (markers["clock"], O.iter, time.time()))
     sys.stdout.flush()
 
 
 # ---------------------------------------------------------------- scene
-def setup():
+def setup(path=PARAMS):
     """Read the parameters and build the scene (module globals, used by the functions below)."""
-    global P, DT, N, CONTROL, SAMPLE, SIGMA3, PANELS, FACTOR, THICK
-    global MATS, BOTTOM, TOP, PANEL_IDS, NORMALS, SAMPLER, LAME, MEMBRANE
-    P = json.load(open("{{ params }}"))
+    global P, C, FILES, DT, N, CONTROL, SAMPLE, SIGMA3, PANELS, FACTOR, THICK
+    global MATS, BOTTOM, TOP, PANEL_IDS, NORMALS, IP2, NEWTON, SAMPLER, LAME, MEMBRANE
+    with open(path) as handle:
+        P = json.load(handle)
+    C = P["contract"]
+    FILES = C["files"]
     DT = P["timestep"]
     N = len(P["grains"])
     CONTROL = P["control_interval"]
@@ -40,7 +71,7 @@ def setup():
     PANELS = P["wall_panels"]
     FACTOR = P["equal_area_factor"]
     THICK = P["panel_thickness"]
-    MATS, BOTTOM, TOP, PANEL_IDS, NORMALS = build()
+    MATS, BOTTOM, TOP, PANEL_IDS, NORMALS, IP2, NEWTON = build()
     SAMPLER = Sampler()
     LAME = LameWall()
     MEMBRANE = MembraneBoundary()
@@ -85,21 +116,21 @@ def build():
         sphere_geom = Ig2_Sphere_Sphere_ScGeom6D()
         ip2s += [Ip2_CohFrictMat_CohFrictMat_CohFrictPhys(), Ip2_FrictMat_FrictMat_FrictPhys()]
         laws += [Law2_ScGeom6D_CohFrictPhys_CohesionMoment(), Law2_ScGeom_FrictPhys_CundallStrack()]
+    newton = NewtonIntegrator(damping=P["newton_damping"], label="newton")
     O.engines = [
         ForceResetter(),
         InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Wall_Aabb(), Bo1_Box_Aabb()], verletDist=P["verlet_distance"]),
         InteractionLoop([sphere_geom, Ig2_Wall_Sphere_ScGeom(), Ig2_Box_Sphere_ScGeom()], ip2s, laws),
-        NewtonIntegrator(damping=P["newton_damping"], label="newton"),
+        newton,
         PyRunner(iterPeriod=SAMPLE, command="SAMPLER.sample()", label="sampler"),
     ]
     O.dt = DT
-    return mats, bottom, top, panels, normals
-
+    return mats, bottom, top, panels, normals, ip2, newton
 
 
 def set_friction(pairs):
     """New contacts via the MatchMaker; existing contacts updated in place."""
-    ip2.frictAngle = MatchMaker(matches=[(int(i), int(j), float(phi)) for i, j, phi in pairs])
+    IP2.frictAngle = MatchMaker(matches=[(int(i), int(j), float(phi)) for i, j, phi in pairs])
     lookup = {}
     for i, j, phi in pairs:
         lookup[(int(i), int(j))] = lookup[(int(j), int(i))] = math.tan(phi)
@@ -163,8 +194,18 @@ def kinetic_energy():
     return sum(0.5 * O.bodies[i].state.mass * O.bodies[i].state.vel.squaredNorm() for i in range(N))
 
 
+def unbalanced_estimate():
+    """Stopping estimate of seed 002 Eq. 7 (control.unbalance, as in the LIGGGHTS deck)."""
+    r, h = radius(), z_top() - z_bottom()
+    area = math.pi * r * r
+    ftop, fbot = platen_forces()
+    p = unbalance.mean_stress(ftop / area, fbot / area, radial_force() / (2 * math.pi * r * h))
+    return unbalance.unbalanced_estimate(force_sq_sum(), N, grain_contacts(), P["d_mean"], p, area, h)
+
+
 class Sampler(object):
-    """Forces sampled every SAMPLE steps; window means over the last control interval."""
+    """Stresses sampled every SAMPLE steps; window means over the last control interval; the
+    platen servo (control.servo) applied at every sample while ``servo`` is on."""
 
     def __init__(self):
         self.window = max(1, CONTROL // SAMPLE)
@@ -183,21 +224,15 @@ class Sampler(object):
             if len(store) > self.window:
                 del store[0]
         if self.servo == "symmetric":  # both platens by the mean error: no axial drift (membrane stage)
-            v = clamp(P["platen_gain"] * (0.5 * (self.mean(self.top) + self.mean(self.bot)) - SIGMA3),
-                      P["max_wall_speed"])
-            set_platen_velocity(v, -v)
+            set_platen_velocity(*servo.symmetric_platen_velocities(
+                self.mean(self.top), self.mean(self.bot), SIGMA3, P["platen_gain"], P["max_wall_speed"]))
         elif self.servo:
-            set_platen_velocity(clamp(P["platen_gain"] * (self.mean(self.top) - SIGMA3), P["max_wall_speed"]),
-                                -clamp(P["platen_gain"] * (self.mean(self.bot) - SIGMA3), P["max_wall_speed"]))
+            set_platen_velocity(*servo.platen_velocities(
+                self.mean(self.top), self.mean(self.bot), SIGMA3, P["platen_gain"], P["max_wall_speed"]))
 
     @staticmethod
     def mean(values):
         return sum(values) / len(values) if values else 0.0
-
-
-
-def clamp(value, cap):
-    return max(-cap, min(cap, value))
 
 
 def set_platen_velocity(v_top, v_bottom):
@@ -210,39 +245,41 @@ def set_platen_velocity(v_top, v_bottom):
 
 
 class LameWall(object):
-    """The Lamé rule of ctt's plan: dR = clamp(lame_step (perr + lame_integral sum perr), max_wall_step)
-    per control interval, applied as a constant radial panel speed over the next interval."""
+    """The Lamé rule (control.lame) once per control interval, its radius step applied as a
+    constant radial panel speed over the next interval."""
 
     def __init__(self):
-        self.error_sum = 0.0
+        self.rule = lame.LameIntegrator(P["lame_step"], P["lame_integral"], P["max_wall_step"])
 
     def update(self):
-        error = SAMPLER.mean(SAMPLER.rad) - SIGMA3
-        self.error_sum += error
-        step = clamp(P["lame_step"] * (error + P["lame_integral"] * self.error_sum), P["max_wall_step"])
-        speed = step / FACTOR / (CONTROL * DT)
+        step = self.rule.step(SAMPLER.mean(SAMPLER.rad) - SIGMA3)
+        self.move(lame.step_speed(step / FACTOR, CONTROL, DT))
+
+    def hold(self):
+        """No step over the next interval (a stage ended by its stop test applies no update)."""
+        self.move(0.0)
+
+    def move(self, speed):
         for body, n in zip(PANEL_IDS, NORMALS):
             O.bodies[body].state.vel = Vector3(speed * n[0], speed * n[1], 0)
 
 
-
 class MembraneBoundary(object):
     """The flexible membrane of seed 000 §3: bonded spheres replacing the rigid wall after the
-    isotropic stage, loaded by the cell pressure over the triangles of the current surface,
-    F_i = -sigma3 sum_j n_j A_j / 3 (seed 000 Eq. 1 with the 1/3; updated every control interval,
-    held as permanent forces)."""
+    isotropic stage, loaded by the cell pressure over the triangles of the current inner surface
+    (control.membrane.nodal_pressure_forces; updated every control interval, held as permanent
+    forces)."""
 
     def __init__(self):
         self.ids = []
         self.id_set = set()
+        self.free = []
         self.triangles = None
         self.pressure_force_free = 0.0
         self.inner_radius = 0.0  # refreshed by update(), once per control interval
         self.top_row, self.bottom_row = [], []
 
     def install(self):
-        import numpy as np
-
         M = P["membrane"]
         d = M["diameter"]
         centre_radius = radius() + 0.5 * d
@@ -260,6 +297,7 @@ class MembraneBoundary(object):
                 body.state.blockedDOFs = "xyzXYZ"
             self.ids.append(O.bodies.append(body))
         self.id_set = set(self.ids)
+        self.free = [body for body, end in zip(self.ids, M["end"]) if not end]
         for end, body in zip(M["end"], self.ids):
             (self.top_row if end > 0 else self.bottom_row if end < 0 else []).append(body)
         for i, j in M["bonds"]:
@@ -269,44 +307,42 @@ class MembraneBoundary(object):
             ph.normalAdhesion = ph.shearAdhesion = M["bond_force"]
             ph.cohesionBroken, ph.fragile, ph.momentRotationLaw = False, True, False
             ph.unp = inter.geom.penetrationDepth  # the installed distance is the bond's rest length
-        self.triangles = np.array(M["triangles"], dtype=int)
-        with open("membrane_installed.dump", "w") as handle:  # as installed, before any step
+        self.triangles = [tuple(int(k) for k in t) for t in M["triangles"]]
+        with open(FILES["membrane_installed"], "w") as handle:  # as installed, before any step
             write_membrane(handle)
         O.step()  # lets the force container grow to the new bodies before permanent forces are set
         self.update()
         run_chunk(CONTROL - 1)  # back on the control-interval grid (outputs fall on multiples of it)
         self.update()
-        say("CTT_MEMBRANE_INSTALLED R %.15g z_bottom %.15g z_top %.15g spheres %d bonds %d" % (
-            centre_radius - 0.5 * d, zb, zt, len(self.ids), len(M["bonds"])))
+        say("%s R %.15g z_bottom %.15g z_top %.15g spheres %d bonds %d" % (
+            C["markers"]["membrane_installed"], centre_radius - 0.5 * d, zb, zt, len(self.ids), len(M["bonds"])))
 
-    def positions(self):
-        import numpy as np
-
-        return np.array([tuple(O.bodies[i].state.pos) for i in self.ids])
+    def positions(self, ids=None):
+        return [tuple(O.bodies[i].state.pos) for i in (self.ids if ids is None else ids)]
 
     def update(self):
         """Pressure forces from the current inner surface; also refreshes inner_radius (the
         sampler reads it every few steps, so the positions are not gathered there)."""
-        import numpy as np
-
         # the cell pressure acts on the membrane's inner surface (where it meets the grains):
         # the triangles of the centres moved inward by d/2, so the grains feel sigma3 itself
+        half = 0.5 * P["membrane"]["diameter"]
         centres = self.positions()
-        rho = np.hypot(centres[:, 0], centres[:, 1])[:, None]
-        self.inner_radius = float(rho.mean()) - 0.5 * P["membrane"]["diameter"]
-        pos = centres.copy()
-        pos[:, :2] -= 0.5 * P["membrane"]["diameter"] * centres[:, :2] / rho
-        t = self.triangles
-        doubled_area_normals = np.cross(pos[t[:, 1]] - pos[t[:, 0]], pos[t[:, 2]] - pos[t[:, 0]])
-        nodal = np.zeros_like(pos)
-        for k in range(3):
-            np.add.at(nodal, t[:, k], doubled_area_normals)
-        nodal *= -SIGMA3 / 6.0  # (2 A n) / 2 per triangle, a third to each vertex, inward
-        free = np.array(P["membrane"]["end"]) == 0
-        radial = -(nodal[:, 0] * centres[:, 0] + nodal[:, 1] * centres[:, 1]) / rho[:, 0]  # along the unit radius
-        self.pressure_force_free = float(radial[free].sum())  # inward radial load on the free rows
+        self.inner_radius = sum(membrane.axial_radius(c) for c in centres) / len(centres) - half
+        nodal = membrane.nodal_pressure_forces(membrane.inner_points(centres, half), self.triangles, SIGMA3)
+        radial = membrane.radial_components(nodal, centres)
+        self.pressure_force_free = sum(f for f, end in zip(radial, P["membrane"]["end"]) if not end)
         for body, f in zip(self.ids, nodal):
             O.forces.setPermF(body, Vector3(float(f[0]), float(f[1]), float(f[2])))
+
+    def unbalance(self, drag):
+        """The free membrane's radial unbalance over the cell-pressure load on it
+        (control.membrane; LIGGGHTS' c_mfr/c_mpr), from the forces of the last step, before
+        update() sets the next pressure forces: ``drag`` (the settling drag coefficient b of
+        F = -b v) is left out of the resultants."""
+        forces = [tuple(O.forces.f(i)) for i in self.free]
+        velocities = [tuple(O.bodies[i].state.vel) for i in self.free]
+        net = membrane.radial_unbalance(self.positions(self.free), forces, velocities, drag)
+        return membrane.membrane_unbalance(net, self.pressure_force_free)
 
     def grain_force(self, free_only=False):
         """Total outward radial force the grains exert on the membrane (N); ``free_only``: on the
@@ -371,15 +407,41 @@ class MembraneBoundary(object):
 
 # ---------------------------------------------------------------- outputs
 class Table(object):
+    """A raw table (the contract's raw columns), one row per call."""
+
     def __init__(self, path):
         self.handle = open(path, "w", buffering=1)
-        self.handle.write(RAW_COLUMNS + "\n")
+        self.handle.write(" ".join(C["raw_columns"]) + "\n")
 
     def row(self):
         ftop, fbot = platen_forces()
-        values = [O.iter, z_top(), z_bottom(), radius(), ftop, fbot, radial_force(), 2 * grain_contacts(),
-                  force_sq_sum(), kinetic_energy()]
-        self.handle.write("%d " % values[0] + " ".join("%.15g" % v for v in values[1:]) + "\n")
+        values = {"step": O.iter, "z_top": z_top(), "z_bottom": z_bottom(), "wall_radius": radius(),
+                  "force_top": ftop, "force_bottom": fbot, "force_radial": radial_force(),
+                  "contact_ends": 2 * grain_contacts(), "force_sq_sum": force_sq_sum(),
+                  "kinetic_energy": kinetic_energy()}
+        columns = C["raw_columns"]
+        self.handle.write("%d " % values[columns[0]] + " ".join("%.15g" % values[c] for c in columns[1:]) + "\n")
+
+    def close(self):
+        self.handle.close()
+
+
+class MembraneTable(object):
+    """table_membrane.txt with the contract's in-process measured columns (YADE splits the end
+    rows' forces into the membrane's own and the grains' part)."""
+
+    def __init__(self, path):
+        self.columns = C["membrane_measured_columns"]
+        self.handle = open(path, "w", buffering=1)
+        self.handle.write(" ".join(self.columns) + "\n")
+
+    def row(self):
+        axial, top_row, bottom_row = MEMBRANE.end_row_forces()
+        values = {"step": O.iter, "axial_force": axial, "grain_force_top_row": top_row,
+                  "grain_force_bottom_row": bottom_row, "radial_force": radial_force(),
+                  "transmitted_pressure": MEMBRANE.transmitted_pressure(), "intact_bonds": MEMBRANE.intact_bonds()}
+        self.handle.write(" ".join("%d" % values[c] if c in ("step", "intact_bonds") else "%.15g" % values[c]
+                                   for c in self.columns) + "\n")
 
     def close(self):
         self.handle.close()
@@ -390,43 +452,54 @@ def dump_header(handle, count, columns, local=False):
     handle.write("ITEM: TIMESTEP\n%d\nITEM: NUMBER OF %s\n%d\nITEM: BOX BOUNDS ff ff ff\n" %
                  (O.iter, "ENTRIES" if local else "ATOMS", count))
     handle.write("%.9g %.9g\n%.9g %.9g\n%.9g %.9g\n" % tuple(box))
-    handle.write("ITEM: %s %s\n" % ("ENTRIES" if local else "ATOMS", columns))
+    handle.write("ITEM: %s %s\n" % ("ENTRIES" if local else "ATOMS", " ".join(columns)))
 
 
-def write_particles(handle, columns="full"):
+def write_particles(handle, full=True):
+    """Every grain: the contract's particle columns (``full``) or its state columns."""
+    columns = C["particle_columns"] if full else C["state_columns"]
     lines = []
     for i in range(N):
         b = O.bodies[i]
         s = b.state
-        cls = b.material.id + 1
-        if columns == "full":
+        values = {"id": i + 1, "type": b.material.id + 1, "x": s.pos[0], "y": s.pos[1], "z": s.pos[2],
+                  "radius": b.shape.radius}
+        if full:
             f = O.forces.f(i)
-            values = (s.pos[0], s.pos[1], s.pos[2], b.shape.radius, s.vel[0], s.vel[1], s.vel[2], f[0], f[1], f[2],
-                      s.angVel[0], s.angVel[1], s.angVel[2])
-        else:
-            values = (s.pos[0], s.pos[1], s.pos[2], b.shape.radius)
-        lines.append("%d %d " % (i + 1, cls) + " ".join("%.9g" % v for v in values))
-    dump_header(handle, N, PARTICLE_HEADER if columns == "full" else "id type x y z radius")
+            values.update(vx=s.vel[0], vy=s.vel[1], vz=s.vel[2], fx=f[0], fy=f[1], fz=f[2],
+                          omegax=s.angVel[0], omegay=s.angVel[1], omegaz=s.angVel[2])
+        lines.append(_format(values, columns))
+    dump_header(handle, N, columns)
     handle.write("\n".join(lines) + "\n")
     handle.flush()
+
+
+_INTEGER = ("id", "type", "id1", "id2", "periodic")
+
+
+def _format(values, columns):
+    return " ".join("%d" % values[c] if c in _INTEGER else "%.9g" % values[c] for c in columns)
 
 
 def write_membrane(handle):
     """Membrane sphere centres (ids after the grains' ids, type = grain types + 2)."""
     lines = []
     kind = len(P["materials"]) + 1
+    columns = C["state_columns"]
     for k, body in enumerate(MEMBRANE.ids):
         s = O.bodies[body].state
-        lines.append("%d %d %.12g %.12g %.12g %.9g" % (k + 1, kind, s.pos[0], s.pos[1], s.pos[2],
-                                                     0.5 * P["membrane"]["diameter"]))
-    dump_header(handle, len(lines), "id type x y z radius")
+        values = {"id": k + 1, "type": kind, "x": s.pos[0], "y": s.pos[1], "z": s.pos[2],
+                  "radius": 0.5 * P["membrane"]["diameter"]}
+        lines.append(" ".join("%d" % values[c] if c in _INTEGER else
+                              ("%.9g" if c == "radius" else "%.12g") % values[c] for c in columns))
+    dump_header(handle, len(lines), columns)
     handle.write("\n".join(lines) + "\n")
     handle.flush()
 
 
 def write_state(path):
     with open(path, "w") as handle:
-        write_particles(handle, columns="positions")
+        write_particles(handle, full=False)
 
 
 def grain_interactions():
@@ -434,20 +507,21 @@ def grain_interactions():
 
 
 def write_contacts(handle, full):
-    """Grain-grain contacts; the force is the one on the first grain, as in LIGGGHTS' pair/gran/local."""
+    """Grain-grain contacts, the contract's contact columns (``full``) or its force columns; the
+    force is the one on the first grain, as in LIGGGHTS' pair/gran/local."""
+    columns = C["contact_columns"] if full else C["force_columns"]
     lines = []
     for inter in grain_interactions():
         fn, fs = inter.phys.normalForce, inter.phys.shearForce
         f = -(fn + fs)
+        values = {"fx": f[0], "fy": f[1], "fz": f[2]}
         if full:
             p1, p2 = O.bodies[inter.id1].state.pos, O.bodies[inter.id2].state.pos
-            values = (p1[0], p1[1], p1[2], p2[0], p2[1], p2[2])
-            text = " ".join("%.9g" % v for v in values) + " %d %d 0 " % (inter.id1 + 1, inter.id2 + 1)
-            text += " ".join("%.9g" % v for v in (f[0], f[1], f[2], -fn[0], -fn[1], -fn[2], -fs[0], -fs[1], -fs[2]))
-        else:
-            text = "%.9g %.9g %.9g" % (f[0], f[1], f[2])
-        lines.append(text)
-    dump_header(handle, len(lines), CONTACT_HEADER if full else FORCE_HEADER, local=True)
+            values.update(x1=p1[0], y1=p1[1], z1=p1[2], x2=p2[0], y2=p2[1], z2=p2[2], id1=inter.id1 + 1,
+                          id2=inter.id2 + 1, periodic=0, fnx=-fn[0], fny=-fn[1], fnz=-fn[2],
+                          ftx=-fs[0], fty=-fs[1], ftz=-fs[2])
+        lines.append(_format(values, columns))
+    dump_header(handle, len(lines), columns, local=True)
     if lines:
         handle.write("\n".join(lines) + "\n")
     handle.flush()
@@ -462,151 +536,137 @@ def run_chunk(steps):
 
 # ---------------------------------------------------------------- stages
 def generation():
-    say("CTT_STAGE generation")
+    say("%s generation" % C["markers"]["stage"])
     set_friction(P["friction_prep"])
-    calls, steps = P["growth_calls"], P["growth_steps"]
+    calls = P["growth_calls"]
     if calls:
         scale = P["initial_scale"]
-        done = 0
-        for k in range(calls):
-            chunk = (steps * (k + 1)) // calls - done
+        chunks = schedule.growth_chunks(P["growth_steps"], calls)
+        for chunk, target in zip(chunks, schedule.growth_scales(P["initial_scale"], calls)):
             run_chunk(chunk)
-            done += chunk
-            target = P["initial_scale"] + (1 - P["initial_scale"]) * (k + 1) / calls
             utils.growParticles(target / scale, updateMass=True, dynamicOnly=True)
             scale = target
     if P["gravity"]:
-        newton.gravity = Vector3(0, 0, -9.81)
+        NEWTON.gravity = Vector3(0, 0, -9.81)
     run_chunk(P["settle_steps"])
-    newton.gravity = Vector3(0, 0, 0)
+    NEWTON.gravity = Vector3(0, 0, 0)
     if P["approach_steps"]:
         # the top platen comes down onto the deposit: to the highest centre plus approach_clearance
         top_centre = max(O.bodies[i].state.pos[2] for i in range(N))
-        gap = z_top() - top_centre - P["approach_clearance"]
-        set_platen_velocity(-gap / (P["approach_steps"] * DT), 0.0)
+        set_platen_velocity(schedule.approach_velocity(z_top(), top_centre, P["approach_clearance"],
+                                                       P["approach_steps"], DT), 0.0)
         run_chunk(P["approach_steps"])
         set_platen_velocity(0.0, 0.0)
-    write_state("generated.dump")
-
-
-def unbalanced_estimate():
-    """Stopping estimate of seed 002 Eq. 7 (same formula as the LIGGGHTS deck)."""
-    r, h = radius(), z_top() - z_bottom()
-    area = math.pi * r * r
-    ftop, fbot = platen_forces()
-    p = (0.5 * (ftop + fbot) / area + 2 * radial_force() / (2 * math.pi * r * h)) / 3.0
-    return math.sqrt(force_sq_sum() / N) * (grain_contacts() + 0.5) * P["d_mean"] / (3.0 * p * area * h + 1e-300)
+    write_state(FILES["generated"])
 
 
 def isotropic():
-    say("CTT_STAGE isotropic")
+    """Servo walls to sigma3; after every control interval the stop test (control.stop), then,
+    unless it passed, the Lamé update: the order of the LIGGGHTS deck."""
+    say("%s isotropic" % C["markers"]["stage"])
     set_friction(P["friction"])
-    table = Table("table_isotropic.txt")
+    table = Table(FILES["table_isotropic"])
     SAMPLER.servo = True
-    tol = P["iso_tolerance"]
     converged = False
-    for _ in range(P["iso_max_chunks"]):
-        run_chunk(CONTROL)
-        if O.iter % P["output_steps"] == 0:
+    for chunk in schedule.stage_chunks(P["iso_max_chunks"], CONTROL):
+        run_chunk(chunk)
+        if schedule.due(O.iter, P["output_steps"]):
             table.row()
-        stresses = (SAMPLER.mean(SAMPLER.top), SAMPLER.mean(SAMPLER.bot), SAMPLER.mean(SAMPLER.rad))
-        close = all(abs(s / SIGMA3 - 1.0) < tol for s in stresses)
-        LAME.update()
-        if close and unbalanced_estimate() < P["iso_max_unbalanced"]:
+        if stop.isotropic_done(SAMPLER.mean(SAMPLER.top), SAMPLER.mean(SAMPLER.bot), SAMPLER.mean(SAMPLER.rad),
+                               SIGMA3, P["iso_tolerance"], unbalanced_estimate, P["iso_max_unbalanced"]):
             converged = True
+            LAME.hold()
             break
+        LAME.update()
     if not converged:
-        say("CTT_WARNING isotropic stage reached max_steps without converging")
+        say("%s isotropic stage reached max_steps without converging" % C["markers"]["warning"])
     SAMPLER.servo = False
     table.close()
     r, h = radius(), z_top() - z_bottom()
     ftop, fbot = platen_forces()
     area = math.pi * r * r
-    say("CTT_ISOTROPIC_DONE sa %.9g %.9g sr %.9g unbalanced %.9g" % (
-        ftop / area, fbot / area, radial_force() / (2 * math.pi * r * h), unbalanced_estimate()))
-    write_state("isotropic.dump")
+    say("%s sa %.9g %.9g sr %.9g unbalanced %.9g" % (
+        C["markers"]["isotropic_done"], ftop / area, fbot / area, radial_force() / (2 * math.pi * r * h),
+        unbalanced_estimate()))
+    write_state(FILES["isotropic"])
 
 
 def membrane_stage():
-    """Seed 000 §3c-d: replace the rigid wall by the membrane, then let the radial stress on the
-    grains converge to the cell pressure while the platen servo holds sigma3."""
-    say("CTT_STAGE membrane")
+    """Seed 000 §3c-d: replace the rigid wall by the membrane, then let it settle while the
+    symmetric platen servo holds sigma3; after every control interval the pressure update and
+    the stop test of the LIGGGHTS deck (control.stop.membrane_done: platens' mean stress, the
+    membrane's radial unbalance ratio, the grains' unbalanced force)."""
+    say("%s membrane" % C["markers"]["stage"])
     MEMBRANE.install()
     # viscous drag on the free membrane while it settles, removed before shear (membrane_setup.py):
     # LinearDragEngine applies F = -6 pi nu r v, so nu = b / (6 pi r)
     M = P["membrane"]
-    free = [body for body, end in zip(MEMBRANE.ids, M["end"]) if not end]
-    drag = LinearDragEngine(ids=free, nu=M["equilibration_drag"] / (6 * math.pi * 0.5 * M["diameter"]),
+    drag = LinearDragEngine(ids=list(MEMBRANE.free), nu=M["equilibration_drag"] / (6 * math.pi * 0.5 * M["diameter"]),
                             label="membrane_drag")
     engines = O.engines
     at = [i for i, engine in enumerate(engines) if isinstance(engine, NewtonIntegrator)][0]
     O.engines = engines[:at] + [drag] + engines[at:]  # forces are summed before the integrator
     SAMPLER.servo = "symmetric"  # the drag resists an axial drift, which independent servos can sustain
-    tol = P["membrane"]["equilibration_tolerance"]
     settled = False
-    for _ in range(P["iso_max_chunks"]):
-        run_chunk(CONTROL)
+    ratio = float("inf")
+    for chunk in schedule.stage_chunks(P["iso_max_chunks"], CONTROL):
+        run_chunk(chunk)
+        ratio = MEMBRANE.unbalance(M["equilibration_drag"])
         MEMBRANE.update()
-        sigma_r = MEMBRANE.transmitted_pressure()
-        platens = (SAMPLER.mean(SAMPLER.top), SAMPLER.mean(SAMPLER.bot))
-        # the symmetric servo holds the platens' mean stress; the two differ by what the end rows carry
-        if abs(sigma_r / SIGMA3 - 1) < tol and abs(0.5 * sum(platens) / SIGMA3 - 1) < P["iso_tolerance"]:
+        if stop.membrane_done(SAMPLER.mean(SAMPLER.top), SAMPLER.mean(SAMPLER.bot), SIGMA3, P["iso_tolerance"],
+                              ratio < M["equilibration_tolerance"], unbalanced_estimate, P["iso_max_unbalanced"]):
             settled = True
             break
     if not settled:
-        say("CTT_WARNING membrane stage reached max_steps without the radial stress converging")
+        say("%s membrane stage reached max_steps without equilibrium" % C["markers"]["warning"])
     SAMPLER.servo = False
     O.engines = [engine for engine in O.engines if engine.label != "membrane_drag"]
-    say("CTT_MEMBRANE_DONE sr %.9g bonds %d of %d" % (sigma_r, MEMBRANE.intact_bonds(), len(P["membrane"]["bonds"])))
+    say("%s unbalanced %.9g sr %.9g bonds %d of %d" % (
+        C["markers"]["membrane_done"], ratio, MEMBRANE.transmitted_pressure(), MEMBRANE.intact_bonds(),
+        len(M["bonds"])))
 
 
 def shear():
     h0, r0 = z_top() - z_bottom(), radius()
-    say("CTT_STAGE shear h0 %.15g R0 %.15g" % (h0, r0))
-    rate = P["strain_rate"]
-    table = Table("table_shear.txt")
-    forces = open("contact_forces.dump", "w")
-    contacts = open("contacts.dump", "w")
-    particles = open("particles.dump", "w")
-    membrane = open("membrane.dump", "w") if MEMBRANE.ids else None
-    membrane_table = open("table_membrane.txt", "w", buffering=1) if MEMBRANE.ids else None
-    if membrane_table:
-        membrane_table.write("step axial_force grain_force_top_row grain_force_bottom_row radial_force "
-                             "transmitted_pressure intact_bonds\n")
+    say("%s shear h0 %.15g R0 %.15g" % (C["markers"]["stage"], h0, r0))
+    table = Table(FILES["table_shear"])
+    forces = open(FILES["contact_forces"], "w")
+    contacts = open(FILES["contacts"], "w")
+    particles = open(FILES["particles"], "w")
+    membrane_dump = open(FILES["membrane"], "w") if MEMBRANE.ids else None
+    membrane_table = MembraneTable(FILES["table_membrane"]) if MEMBRANE.ids else None
 
     def outputs(start=False):
-        if start or O.iter % P["output_steps"] == 0:
+        if start or schedule.due(O.iter, P["output_steps"]):
             table.row()
             write_contacts(forces, full=False)
-            if membrane:
-                write_membrane(membrane)
-                membrane_table.write("%d %.15g %.15g %.15g %.15g %.15g %d\n" % (
-                    (O.iter,) + MEMBRANE.end_row_forces() + (radial_force(), MEMBRANE.transmitted_pressure(),
-                                                             MEMBRANE.intact_bonds())))
-        if start or O.iter % P["snapshot_steps"] == 0:
+            if membrane_dump:
+                write_membrane(membrane_dump)
+                membrane_table.row()
+        if start or schedule.due(O.iter, P["snapshot_steps"]):
             write_contacts(contacts, full=True)
             write_particles(particles)
 
     outputs(start=True)  # the reference row of the shear stage (eps_a = 0)
-    for phase in P["shear_phases"]:  # loading (+1), or the unloading half of an unload-reload cycle (-1)
-        v = phase["direction"] * 0.5 * rate * h0
-        set_platen_velocity(-v, v)
-        for _ in range(phase["chunks"]):
+    # phases of constant platen velocity: loading, or the unloading half of an unload-reload cycle
+    for v_top, v_bottom, chunks in schedule.shear_schedule(P["shear_phases"], P["strain_rate"], h0):
+        set_platen_velocity(v_top, v_bottom)
+        for _ in range(chunks):
             run_chunk(CONTROL)
             outputs()
             if MEMBRANE.ids:
                 MEMBRANE.update()
             else:
                 LAME.update()
-    for handle in (forces, contacts, particles, membrane, membrane_table):
+    for handle in (forces, contacts, particles, membrane_dump, membrane_table):
         if handle:
             handle.close()
     table.close()
-    say("CTT_DONE steps %d" % O.iter)
+    say("%s steps %d" % (C["markers"]["done"], O.iter))
 
 
-def main():
-    setup()
+def main(path=PARAMS):
+    setup(path)
     say("CTT_YADE %s (%s): %d grains, dt %.6g s" % (P["name"], P["spec_hash"], N, DT))
     generation()
     isotropic()
@@ -615,12 +675,19 @@ def main():
     shear()
 
 
-try:
-    main()
-except Exception as exc:  # surface any Python error exactly like a solver ERROR line
-    traceback.print_exc()
-    sys.stderr.flush()
-    say("ERROR: YADE script failed: %s: %s" % (type(exc).__name__, exc))
-    os._exit(1)
-sys.stdout.flush()
-os._exit(0)
+def run():
+    """The entry point under yade -x: any Python error is surfaced like a solver ERROR line."""
+    try:
+        main()
+    except Exception as exc:
+        traceback.print_exc()
+        sys.stderr.flush()
+        print("ERROR: YADE script failed: %s: %s" % (type(exc).__name__, exc))
+        sys.stdout.flush()
+        os._exit(1)
+    sys.stdout.flush()
+    os._exit(0)
+
+
+if __name__ == "__main__":
+    run()
