@@ -3,13 +3,16 @@
 Units are SI throughout (m, kg, s, N, Pa). Compression is positive for stresses and
 strains. Unknown keys are errors. Cross-field rules raise :func:`fail`, which tags the
 message with the key path so that :mod:`orchestrator.spec.loading` can name it.
+
+Every field carries a description and its SI unit (:func:`doc`); ``docs/spec-reference.md`` is
+generated from them by :mod:`orchestrator.spec.reference` (a test keeps the page in step).
 """
 
 from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Annotated, Literal, Optional, Union
+from typing import Annotated, Any, Literal, Optional, Union
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
@@ -34,6 +37,14 @@ Modulus = Annotated[float, Field(ge=1e3, le=2e12, allow_inf_nan=False)]  # Pa: s
 Pressure = Annotated[float, Field(ge=1, le=1e9, allow_inf_nan=False)]  # Pa: 1 Pa .. 1 GPa (grain crushing)
 Length = Annotated[float, Field(ge=1e-6, le=100.0, allow_inf_nan=False)]  # m
 FIELD_SEPARATOR = "\x1f"  # between the key, the value and the rule in a cross-field error
+DIMENSIONLESS = "-"  # the unit of a ratio, a fraction, a strain or a count
+
+
+def doc(description: str, unit: Optional[str]) -> Any:
+    """Field metadata for the spec reference: what the key means and its SI unit
+    (:data:`DIMENSIONLESS` for a pure number, None for what is not a quantity: a name, a choice,
+    a path, a mapping). It adds no constraint: the validation stays that of the field's type."""
+    return Field(description=description, json_schema_extra={"unit": unit})
 
 
 def fail(key: str, value: object, allowed: str) -> None:
@@ -50,18 +61,31 @@ class Strict(BaseModel):
 class SizeClass(Strict):
     """One row of a size distribution: a diameter and its fraction."""
 
-    diameter: Diameter
-    fraction: Annotated[float, Field(gt=0, le=1, allow_inf_nan=False)]
+    diameter: Annotated[Diameter, doc("Diameter of the grains of this size class.", "m")]
+    fraction: Annotated[float, Field(gt=0, le=1, allow_inf_nan=False),
+                        doc("Share of this size class, by number of grains or by solid mass "
+                            "(particles.fraction_basis).", DIMENSIONLESS)]
 
 
 class Particles(Strict):
     """The grains: density, size distribution and how many."""
 
-    density: Density
-    psd: Annotated[list[SizeClass], Field(min_length=1, max_length=16)]
-    fraction_basis: Literal["number", "mass"] = "number"
-    count: Optional[Annotated[int, Field(gt=0, le=MAX_PARTICLES)]] = None
-    porosity: Optional[Fraction01] = None
+    density: Annotated[Density, doc("Density of the grains' solid material (not the bulk density of the "
+                                    "sample).", "kg/m³")]
+    psd: Annotated[list[SizeClass], Field(min_length=1, max_length=16),
+                   doc("Size distribution: one row per size class, distinct diameters, fractions summing to 1. "
+                       "The largest diameter is at most a quarter of sample.diameter.", None)]
+    fraction_basis: Annotated[Literal["number", "mass"],
+                              doc("What the psd fractions count: the number of grains ('number') or their "
+                                  "solid mass ('mass').", None)] = "number"
+    count: Annotated[Optional[Annotated[int, Field(gt=0, le=MAX_PARTICLES)]],
+                     doc("Number of grains. Give count or porosity (exactly one of them), or neither when "
+                         "sample.generation.method is 'file'.", DIMENSIONLESS)] = None
+    porosity: Annotated[Optional[Fraction01],
+                        doc("Porosity n of the generated sample in its initial cylinder (sample.diameter, "
+                            "sample.height); it sets the grain count N = (1 − n) V / v̄, with v̄ the number-mean "
+                            "grain volume. The isotropic stage then compresses the sample further. Exactly one "
+                            "of count or porosity (neither for method 'file').", DIMENSIONLESS)] = None
 
     @model_validator(mode="after")
     def _check(self) -> "Particles":
@@ -95,8 +119,13 @@ class Particles(Strict):
 class Damping(Strict):
     """Contact damping: a coefficient of restitution or a critical damping ratio."""
 
-    restitution: Optional[Annotated[float, Field(gt=0, le=1)]] = None
-    ratio: Optional[Annotated[float, Field(ge=0, lt=1)]] = None
+    restitution: Annotated[Optional[Annotated[float, Field(gt=0, le=1)]],
+                           doc("Normal coefficient of restitution e of a contact; converted to the damping "
+                               "ratio ζ = −ln e / sqrt(π² + ln² e). Exactly one of restitution or ratio.",
+                               DIMENSIONLESS)] = None
+    ratio: Annotated[Optional[Annotated[float, Field(ge=0, lt=1)]],
+                     doc("Critical damping ratio ζ of the contact dashpots, normal and tangential: "
+                         "γ = 2 ζ sqrt(m_eff k) (linear law). Exactly one of restitution or ratio.", DIMENSIONLESS)] = None
 
     @model_validator(mode="after")
     def _check(self) -> "Damping":
@@ -115,28 +144,60 @@ class Damping(Strict):
 class WallContact(Strict):
     """Grain-wall contacts (platens and lateral wall). Seed 000 Table 2: frictionless."""
 
-    kn: Optional[Stiffness] = None
-    ks: Optional[Stiffness] = None
-    youngs_modulus: Optional[Modulus] = None
-    poisson_ratio: Optional[PoissonRatio] = None
-    friction: NonNegative = 0.0
+    kn: Annotated[Optional[Stiffness],
+                  doc("Normal stiffness of grain–wall contacts (linear law); absent: contact.kn. With engine "
+                      "yade less than 2 contact.kn (YADE combines the two bodies' stiffnesses in series).",
+                      "N/m")] = None
+    ks: Annotated[Optional[Stiffness],
+                  doc("Tangential stiffness of grain–wall contacts (linear law); absent: contact.ks. With "
+                      "engine yade less than 2 contact.ks.", "N/m")] = None
+    youngs_modulus: Annotated[Optional[Modulus],
+                              doc("Young's modulus of the walls (hertz law); absent: contact.youngs_modulus.",
+                                  "Pa")] = None
+    poisson_ratio: Annotated[Optional[PoissonRatio],
+                             doc("Poisson's ratio of the walls (hertz law); absent: contact.poisson_ratio.",
+                                 DIMENSIONLESS)] = None
+    friction: Annotated[NonNegative, doc("Friction coefficient of the grains on the platens and the lateral "
+                                         "wall (seed 000 Table 2: frictionless).", DIMENSIONLESS)] = 0.0
     #: Friction of the grains on the two platens (end-platen friction, LIGGGHTS only so far);
     #: None: the same as ``friction``. The lateral wall keeps ``friction``.
-    platen_friction: Optional[NonNegative] = None
+    platen_friction: Annotated[Optional[NonNegative],
+                               doc("Friction coefficient of the grains on the two platens only (end-platen "
+                                   "friction); the lateral wall keeps contact.wall.friction. Absent: "
+                                   "contact.wall.friction. With engine yade absent or equal to it.", DIMENSIONLESS)] = None
 
 
 class Contact(Strict):
     """Grain-grain contact law."""
 
-    law: Literal["linear", "hertz"]
-    kn: Optional[Stiffness] = None
-    ks: Optional[Stiffness] = None
-    youngs_modulus: Optional[Modulus] = None
-    poisson_ratio: Optional[PoissonRatio] = None
-    friction: NonNegative
-    damping: Damping = Damping(ratio=0.1)
-    rolling_friction: Optional[NonNegative] = None
-    wall: WallContact = WallContact()
+    law: Annotated[Literal["linear", "hertz"],
+                   doc("Contact law: 'linear' (spring–dashpot with constant kn, ks; LIGGGHTS hooke/stiffness, "
+                       "YADE ViscElPhys) or 'hertz' (Hertz–Mindlin from youngs_modulus, poisson_ratio). The "
+                       "membrane boundary needs 'linear'.", None)]
+    kn: Annotated[Optional[Stiffness],
+                  doc("Normal contact stiffness between grains; required with law 'linear', refused with "
+                      "'hertz'. Two of the largest grains carrying σ3 d² may overlap by at most 5 % of d.",
+                      "N/m")] = None
+    ks: Annotated[Optional[Stiffness],
+                  doc("Tangential contact stiffness between grains; required with law 'linear', refused with "
+                      "'hertz'.", "N/m")] = None
+    youngs_modulus: Annotated[Optional[Modulus],
+                              doc("Young's modulus of the grain material; required with law 'hertz', refused "
+                                  "with 'linear'.", "Pa")] = None
+    poisson_ratio: Annotated[Optional[PoissonRatio],
+                             doc("Poisson's ratio of the grain material; required with law 'hertz', refused "
+                                 "with 'linear'.", DIMENSIONLESS)] = None
+    friction: Annotated[NonNegative,
+                        doc("Sliding (Coulomb) friction coefficient μ between grains, from the isotropic stage "
+                            "on (generation uses sample.generation.preparation_friction).", DIMENSIONLESS)]
+    damping: Annotated[Damping, doc("Contact damping: a restitution coefficient or a critical damping "
+                                    "ratio.", None)] = Damping(ratio=0.1)
+    rolling_friction: Annotated[Optional[NonNegative],
+                                doc("Rolling-resistance coefficient μr (LIGGGHTS' epsd2 model), between grains "
+                                    "and on the walls; absent or 0: none. Refused with engine yade (no "
+                                    "equivalent model).", DIMENSIONLESS)] = None
+    wall: Annotated[WallContact, doc("Grain–wall contacts (the platens and the lateral wall).",
+                                     None)] = WallContact()
 
     @model_validator(mode="after")
     def _check(self) -> "Contact":
@@ -160,10 +221,21 @@ class Contact(Strict):
 class Generation(Strict):
     """How the loose sample is made and densified."""
 
-    method: Literal["radius_growth", "gravity", "file"] = "radius_growth"
-    file: Optional[Annotated[Path, Field(strict=False)]] = None
-    initial_scale: Annotated[float, Field(gt=0.2, lt=1)] = 0.7
-    preparation_friction: Optional[NonNegative] = None
+    method: Annotated[Literal["radius_growth", "gravity", "file"],
+                      doc("'radius_growth': grains placed at random without overlap at initial_scale of their "
+                          "size inside the cylinder, then grown to full size; 'gravity': placed loose in a taller "
+                          "column and deposited under gravity (9.81 m/s²), then the top platen comes down onto "
+                          "the deposit; 'file': the grains of a packing file.", None)] = "radius_growth"
+    file: Annotated[Optional[Annotated[Path, Field(strict=False)]],
+                    doc("Packing file (CSV, columns x, y, z, diameter in m; relative paths from the spec "
+                        "file's folder); required with method 'file', refused otherwise. Its content is hashed "
+                        "into the run directory's name.", None)] = None
+    initial_scale: Annotated[float, Field(gt=0.2, lt=1),
+                             doc("Grain size at placement as a fraction of the final diameter (method "
+                                 "'radius_growth' only).", DIMENSIONLESS)] = 0.7
+    preparation_friction: Annotated[Optional[NonNegative],
+                                    doc("Grain–grain friction coefficient during generation (0 gives a denser "
+                                        "packing); absent: contact.friction.", DIMENSIONLESS)] = None
 
     @model_validator(mode="after")
     def _check(self) -> "Generation":
@@ -177,24 +249,41 @@ class Generation(Strict):
 class Sample(Strict):
     """Cylindrical sample geometry (m)."""
 
-    diameter: Length
-    height: Length
-    generation: Generation = Generation()
+    diameter: Annotated[Length, doc("Diameter D of the cylindrical sample at generation (the lateral wall's "
+                                    "initial radius is D/2); at least 4 of the largest grains.", "m")]
+    height: Annotated[Length, doc("Height H of the sample at generation (the platens' initial gap); at least "
+                                  "4 of the largest grains.", "m")]
+    generation: Annotated[Generation, doc("How the loose sample is made and densified.", None)] = Generation()
 
 
 class LameWall(Strict):
     """Rigid cylindrical wall whose radius follows the Lamé thick-cylinder law (seed 004)."""
 
-    type: Literal["lame_wall"]
-    youngs_modulus: Modulus
-    poisson_ratio: PoissonRatio
-    thickness: Length
-    relaxation: Annotated[float, Field(gt=0, le=1)] = 0.5
-    max_speed: Positive = 0.05
+    type: Annotated[Literal["lame_wall"], doc("'lame_wall': a rigid cylinder whose radius is servo-controlled "
+                                              "by the Lamé thick-cylinder law.", None)]
+    youngs_modulus: Annotated[Modulus, doc("Young's modulus E of the virtual thick cylinder whose compliance "
+                                           "C = ∂u/∂P sets how far the wall moves per unit of pressure error "
+                                           "(a stiffer wall moves less).", "Pa")]
+    poisson_ratio: Annotated[PoissonRatio, doc("Poisson's ratio ν of the virtual thick cylinder.", DIMENSIONLESS)]
+    thickness: Annotated[Length, doc("Wall thickness of the virtual thick cylinder (outer radius D/2 + "
+                                     "thickness).", "m")]
+    relaxation: Annotated[float, Field(gt=0, le=1),
+                          doc("Under-relaxation factor λ of the wall and platen servos. Every control interval "
+                              "the wall moves Δr = λ C (σr − σ3) (plus an integral term of 10 intervals), and the "
+                              "platens move λ (H/2)(σa − σ3)/M, M = k/d the packing's reference modulus. If the "
+                              "wall's loop gain λ C M / R would exceed 2, ctt lowers λ for the wall and notes it "
+                              "in plan.json.", DIMENSIONLESS)] = 0.5
+    max_speed: Annotated[Positive, doc("Speed limit of the lateral wall and of the servo-controlled platens (the "
+                                       "gravity method's platen approach runs at half of it); also capped at half "
+                                       "the neighbour skin per time step.", "m/s")] = 0.05
     #: Physical time between two servo updates of the wall and platens (s). None: ten critical
     #: time steps of the contact law (50 steps at the default timestep_fraction 0.2). It is a time,
     #: not a step count, so that a change of numerics.timestep does not change the controllers.
-    control_time: Optional[Positive] = None
+    control_time: Annotated[Optional[Positive],
+                            doc("Time between two servo updates of the wall and the platens, which also average "
+                                "their forces over it (at least 5 time steps, at most a tenth of the shear stage). "
+                                "Absent: ten critical time steps (50 steps at timestep_fraction 0.2). A time, not a "
+                                "step count, so that numerics.timestep does not change the servos.", "s")] = None
 
 
 class Membrane(Strict):
@@ -210,15 +299,28 @@ class Membrane(Strict):
     that keeps the grains' time step).
     """
 
-    type: Literal["membrane"]
-    ratio: Annotated[float, Field(ge=8, le=200)] = 40.0
-    bond_kn: Positive = 500.0
-    bond_ks: Positive = 500.0
-    bond_strength: Positive = 10.0e6
-    mass_scale: Optional[Annotated[float, Field(ge=1, le=1e6)]] = None
-    equilibration_tolerance: Annotated[float, Field(gt=0, lt=0.5)] = 0.05
-    isotropic_wall: LameWall = LameWall(type="lame_wall", youngs_modulus=1.0e10, poisson_ratio=0.3,
-                                        thickness=2.0e-3)
+    type: Annotated[Literal["membrane"], doc("'membrane': a flexible membrane of bonded spheres replaces the "
+                                             "rigid wall for shear (needs contact.law 'linear').", None)]
+    ratio: Annotated[float, Field(ge=8, le=200),
+                     doc("Sample diameter over membrane-sphere diameter, D/d_m.", DIMENSIONLESS)] = 40.0
+    bond_kn: Annotated[Positive, doc("Normal stiffness of the bonds between neighbouring membrane spheres "
+                                     "(LIGGGHTS: harmonic bonds of K = bond_kn/2).", "N/m")] = 500.0
+    bond_ks: Annotated[Positive, doc("Shear stiffness of the bonds (YADE; LIGGGHTS' harmonic bonds have no "
+                                     "shear spring).", "N/m")] = 500.0
+    bond_strength: Annotated[Positive, doc("Bond strength: a bond breaks at a force of bond_strength · π r_m², "
+                                           "r_m the membrane-sphere radius.", "Pa")] = 10.0e6
+    mass_scale: Annotated[Optional[Annotated[float, Field(ge=1, le=1e6)]],
+                          doc("Membrane-sphere density over the grain density. Absent: the smallest factor "
+                              "(at least 1) that makes a membrane sphere as heavy as the lightest grain, which "
+                              "keeps the grains' time step.", DIMENSIONLESS)] = None
+    equilibration_tolerance: Annotated[float, Field(gt=0, lt=0.5),
+                                       doc("Before shear the membrane settles until the pressure it transmits "
+                                           "to the grains (YADE), or its free spheres' radial unbalance against "
+                                           "the pressure load (LIGGGHTS), is within this fraction of σ3; at most "
+                                           "stages.isotropic.max_steps.", DIMENSIONLESS)] = 0.05
+    isotropic_wall: Annotated[LameWall, doc("The rigid Lamé wall of generation and isotropic compression, "
+                                            "which the membrane then replaces.", None)] = LameWall(
+        type="lame_wall", youngs_modulus=1.0e10, poisson_ratio=0.3, thickness=2.0e-3)
 
 
 Boundary = Annotated[Union[LameWall, Membrane], Field(discriminator="type")]
@@ -227,29 +329,61 @@ Boundary = Annotated[Union[LameWall, Membrane], Field(discriminator="type")]
 class Isotropic(Strict):
     """Servo-controlled isotropic compression to σ3."""
 
-    sigma3: Pressure
-    tolerance: Annotated[float, Field(gt=0, lt=0.5)] = 0.02
-    max_unbalanced: Annotated[float, Field(gt=0, lt=1)] = 0.02
-    max_steps: Annotated[int, Field(gt=0, le=2_000_000_000)] = 2_000_000
+    sigma3: Annotated[Pressure, doc("Cell pressure σ3: the servos bring the platens and the lateral wall to it "
+                                    "in the isotropic stage; the lateral boundary holds it during shear.", "Pa")]
+    tolerance: Annotated[float, Field(gt=0, lt=0.5),
+                         doc("The isotropic stage ends when both platen stresses and the wall's radial stress, "
+                             "each averaged over a control interval, are within this relative error of σ3 "
+                             "(|σ/σ3 − 1| < tolerance) and the unbalanced force is below max_unbalanced.",
+                             DIMENSIONLESS)] = 0.02
+    max_unbalanced: Annotated[float, Field(gt=0, lt=1),
+                              doc("Largest unbalanced-force ratio at which the isotropic stage (and the "
+                                  "membrane's settling in LIGGGHTS) may end: the root mean square of the grains' "
+                                  "net forces over the mean contact force that the mean stress implies (seed 002 "
+                                  "Eq. 7; results.csv column unbalanced), averaged over a control interval.",
+                                  DIMENSIONLESS)] = 0.02
+    max_steps: Annotated[int, Field(gt=0, le=2_000_000_000),
+                         doc("Most time steps of the isotropic stage (and of the membrane's settling), in whole "
+                             "control intervals. A stage that has not converged by then prints CTT_WARNING and "
+                             "the test goes on to shear.", DIMENSIONLESS)] = 2_000_000
 
 
 class UnloadReload(Strict):
     """One unload-reload cycle in the shear stage (seed 003 Eqs. 1-2): at ``at_axial_strain`` the
     platens reverse until the axial strain has fallen by ``amplitude``, then loading resumes."""
 
-    at_axial_strain: Annotated[float, Field(gt=0, lt=1)]
-    amplitude: Annotated[float, Field(gt=0, lt=1)]
+    at_axial_strain: Annotated[float, Field(gt=0, lt=1),
+                               doc("Axial strain εa at which the platens reverse; below "
+                                   "stages.shear.target_axial_strain.", DIMENSIONLESS)]
+    amplitude: Annotated[float, Field(gt=0, lt=1),
+                         doc("Axial strain unloaded before loading resumes; at most at_axial_strain.", DIMENSIONLESS)]
 
 
 class Shear(Strict):
     """Strain-controlled shear at constant cell pressure."""
 
-    target_axial_strain: Annotated[float, Field(gt=0, lt=1)]
-    inertia_number: Optional[Annotated[float, Field(gt=0, le=0.1)]] = None
-    strain_rate: Optional[Positive] = None
-    output_interval: Annotated[float, Field(gt=0, lt=1)] = 0.001
-    snapshot_interval: Annotated[float, Field(gt=0, lt=1)] = 0.01
-    unload_reload: Optional[UnloadReload] = None
+    target_axial_strain: Annotated[float, Field(gt=0, lt=1),
+                                   doc("Axial strain εa, from the start of shear, at which the test ends.",
+                                       DIMENSIONLESS)]
+    inertia_number: Annotated[Optional[Annotated[float, Field(gt=0, le=0.1)]],
+                              doc("Inertia number I (seed 000 Eq. 2) that sets the shear strain rate, "
+                                  "ε̇ = I sqrt(σ3 d / m), d the number-mean diameter and m the mass of a grain of "
+                                  "that size. Absent: 1e-4, unless strain_rate is given (at most one of the "
+                                  "two).", DIMENSIONLESS)] = None
+    strain_rate: Annotated[Optional[Positive],
+                           doc("Axial strain rate of the shear stage, instead of inertia_number (at most one of "
+                               "the two).", "1/s")] = None
+    output_interval: Annotated[float, Field(gt=0, lt=1),
+                               doc("Axial strain between two rows of results.csv (and of the contact-force dump), "
+                                   "in whole control intervals; the isotropic stage writes its rows at the same "
+                                   "number of time steps. Smaller than target_axial_strain.", DIMENSIONLESS)] = 0.001
+    snapshot_interval: Annotated[float, Field(gt=0, lt=1),
+                                 doc("Axial strain between two grain-scale snapshots (particles.dump, "
+                                     "contacts.dump; read by ctt report), rounded to a whole multiple of "
+                                     "output_interval and no smaller than it.", DIMENSIONLESS)] = 0.01
+    unload_reload: Annotated[Optional[UnloadReload],
+                             doc("One unload–reload cycle in the shear stage (for E_ur and ν_ur); absent: "
+                                 "none.", None)] = None
 
     @model_validator(mode="after")
     def _check(self) -> "Shear":
@@ -274,30 +408,41 @@ class Shear(Strict):
 class Stages(Strict):
     """The loading stages after generation."""
 
-    isotropic: Isotropic
-    shear: Shear
+    isotropic: Annotated[Isotropic, doc("Servo-controlled isotropic compression to σ3.", None)]
+    shear: Annotated[Shear, doc("Strain-controlled shear at constant cell pressure.", None)]
 
 
 class Numerics(Strict):
     """Time step and neighbour settings."""
 
-    timestep_fraction: Annotated[float, Field(gt=0, le=1)] = 0.2
-    timestep: Optional[Positive] = None
-    skin_fraction: Annotated[float, Field(gt=0, le=1)] = 0.1
+    timestep_fraction: Annotated[float, Field(gt=0, le=1),
+                                 doc("Time step as a fraction of the critical time step (linear law: "
+                                     "sqrt(m_min / k_max); hertz: the Rayleigh step); unused when timestep is "
+                                     "given.", DIMENSIONLESS)] = 0.2
+    timestep: Annotated[Optional[Positive],
+                        doc("A fixed time step instead of timestep_fraction; at most the critical time step.",
+                            "s")] = None
+    skin_fraction: Annotated[float, Field(gt=0, le=1),
+                             doc("Neighbour-list skin as a fraction of the smallest grain diameter; the walls "
+                                 "move at most half a skin per time step.", DIMENSIONLESS)] = 0.1
 
 
 class Spec(Strict):
     """A whole conventional triaxial test."""
 
-    name: SafeName
-    engine: Literal["liggghts", "yade"] = "liggghts"
-    seed: Annotated[int, Field(ge=1, le=2**31 - 1)] = 12345
-    particles: Particles
-    contact: Contact
-    sample: Sample
-    boundary: Boundary
-    stages: Stages
-    numerics: Numerics = Numerics()
+    name: Annotated[SafeName, doc("Name of the test: the run directory is runs/<name>-<hash8>/.", None)]
+    engine: Annotated[Literal["liggghts", "yade"],
+                      doc("The DEM solver that runs the test (ctt run --engine overrides it).", None)] = "liggghts"
+    seed: Annotated[int, Field(ge=1, le=2**31 - 1),
+                    doc("Seed of the random grain placement: runs that differ only in seed are different "
+                        "packings of the same material (unused with a packing file).", None)] = 12345
+    particles: Annotated[Particles, doc("The grains: density, size distribution and how many.", None)]
+    contact: Annotated[Contact, doc("The contact law between grains and with the walls.", None)]
+    sample: Annotated[Sample, doc("The cylindrical sample and how it is generated.", None)]
+    boundary: Annotated[Boundary, doc("The lateral boundary that applies the cell pressure, chosen by its "
+                                      "type: 'lame_wall' or 'membrane'.", None)]
+    stages: Annotated[Stages, doc("The loading stages after generation.", None)]
+    numerics: Annotated[Numerics, doc("Time step and neighbour settings.", None)] = Numerics()
 
     @model_validator(mode="after")
     def _check(self) -> "Spec":
