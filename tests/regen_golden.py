@@ -14,8 +14,18 @@ SMOKE = ROOT / "configs" / "smoke.yaml"
 CASES = {"smoke": (SMOKE, "liggghts"), "smoke_yade": (SMOKE, "yade")}
 COMPARED = {
     "liggghts": ("in.triaxial", "plan.json", "particles.data", "top.stl", "bot.stl"),
-    "yade": ("triaxial.py", "params.json", "plan.json"),
+    "yade": ("params.json", "plan.json"),
 }
+
+
+def package_copies(engine: str) -> dict[str, Path]:
+    """Rendered files that are verbatim copies of package code (compared with the package file,
+    not with a golden copy): YADE's driver and the control modules it imports."""
+    if engine != "yade":
+        return {}
+    from orchestrator.engines.yade import render
+
+    return {render.SCRIPT: render.DRIVER, **render.control_files()}
 
 
 def rendered_files(case: str) -> dict[str, str]:

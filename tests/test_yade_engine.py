@@ -13,11 +13,13 @@ from orchestrator.api import render_spec, with_engine
 from orchestrator.engines.yade import render as yade_engine
 from orchestrator.core.errors import SolverFailed, SpecError
 from orchestrator.run.rundir import RunDir
-from orchestrator.engines import engine
+from orchestrator.engines import contract, engine
 from orchestrator.run.process import execute
 from orchestrator.spec.loading import load_spec, parse_spec, spec_to_dict
 
-from .conftest import SMOKE, needs_yade
+from .conftest import ROOT, SMOKE, needs_yade
+
+SMOKE_MEMBRANE = ROOT / "configs" / "smoke_membrane.yaml"
 
 # Builds two grains of class 0, one grain on a platen (Wall) and one against a lateral panel (Box)
 # from params.json, takes one step and prints the interaction physics YADE made.
@@ -148,9 +150,16 @@ def test_params_are_plain_data_and_the_script_contains_no_spec_values():
     params = json.loads(files["params.json"])
     assert len(params["grains"]) == params["n_particles"]
     assert params["timestep"] == pytest.approx(json.loads(files["plan.json"])["timestep"])
-    script = files["triaxial.py"]
-    for value in (repr(params["sigma3"]), repr(params["timestep"]), repr(spec.contact.kn)):
-        assert value not in script
+    code = [text for name, text in files.items() if name.endswith(".py")]
+    assert len(code) == 1 + len(yade_engine.control_files())
+    for script in code:
+        for value in (repr(params["sigma3"]), repr(params["timestep"]), repr(spec.contact.kn)):
+            assert value not in script
+    # the code is the package's, whatever the spec: nothing of it is rendered
+    other = render_spec(with_engine(load_spec(SMOKE_MEMBRANE), "yade", str(SMOKE_MEMBRANE)),
+                        str(SMOKE_MEMBRANE)).files
+    assert {n: t for n, t in files.items() if n.endswith(".py")} == {n: t for n, t in other.items() if n.endswith(".py")}
+    assert params["contract"] == contract.as_data()
 
 
 @pytest.mark.parametrize("update, key", [
@@ -173,8 +182,9 @@ def test_what_yade_cannot_represent_is_a_spec_error(update, key):
 def test_python_exception_in_yade_is_raised_and_run_dir_kept(tmp_path):
     run = RunDir(tmp_path / "broken")
     run.path.mkdir()
-    (run.path / yade_engine.SCRIPT).write_text(
-        "import sys\nprint('CTT_STAGE generation')\n" + render_spec(_yade_spec(), str(SMOKE)).files["triaxial.py"])
+    for name, text in render_spec(_yade_spec(), str(SMOKE)).files.items():
+        (run.path / name).write_text(text)
+    (run.path / yade_engine.SCRIPT).write_text("print('CTT_STAGE generation')\n" + yade_engine.DRIVER.read_text())
     (run.path / "params.json").write_text("{\"timestep\": 1e-6}\n")  # missing keys: KeyError inside YADE
     with pytest.raises(SolverFailed) as info:
         execute(run, engine("yade").command(), timeout=120)
