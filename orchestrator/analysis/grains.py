@@ -49,6 +49,7 @@ import numpy as np
 import pandas as pd
 
 from orchestrator.core.jsondata import json_safe
+from orchestrator.engines.contract import CONTACTS_DUMP, ISOTROPIC_DUMP
 from orchestrator.parse.dumps import read_dump, snapshot_steps
 from orchestrator.parse.table import parse_run, read_contacts, read_particles
 
@@ -404,7 +405,7 @@ def grain_analysis(run_dir: Union[str, Path], *, n_points: int = N_POINTS, rng: 
             if len(first):
                 particles = pd.concat([first, particles], ignore_index=True)
     return analyse_snapshots(particles, read_contacts(run_dir), table,
-                             contact_steps=snapshot_steps(run_dir / "contacts.dump"),
+                             contact_steps=snapshot_steps(run_dir / CONTACTS_DUMP),
                              n_points=n_points, rng=rng, edge=edge, component=component, mc_at=mc_at)
 
 
@@ -419,7 +420,7 @@ def read_snapshot_positions(run_dir: Union[str, Path], step: int,
     if particles is None:
         particles = read_particles(run_dir)
     found = particles[particles["step"] == step]
-    if len(found) == 0 and (run_dir / "isotropic.dump").exists():
-        iso = read_dump(run_dir / "isotropic.dump", columns={c: c for c in columns[1:]})
+    if len(found) == 0 and (run_dir / ISOTROPIC_DUMP).exists():
+        iso = read_dump(run_dir / ISOTROPIC_DUMP, columns={c: c for c in columns[1:]})
         found = iso[iso["step"] == step]
     return found[columns].reset_index(drop=True)

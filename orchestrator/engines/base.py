@@ -85,6 +85,11 @@ class Engine(ABC):
     binary: str
     #: the engine's own column names in dumps, mapped onto orchestrator.engines.contract's names
     dump_columns: dict[str, str] = {}
+    #: with a membrane: the engine measures the grains' forces on it in-process and writes them in
+    #: table_membrane.txt (contract.MEMBRANE_MEASURED_COLUMNS); False: its table has
+    #: contract.MEMBRANE_TABLE_COLUMNS and ctt measures them from contact_forces.dump
+    #: (contract.MEMBRANE_FORCE_COLUMNS)
+    membrane_forces_in_table: bool = True
 
     @abstractmethod
     def render(self, spec_dict: dict[str, Any], plan: "Plan", packing: "PreparedPacking", spec_hash: str,

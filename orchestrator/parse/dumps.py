@@ -104,17 +104,19 @@ class _Index:
 
 
 def read_dump(
-    path: str | os.PathLike[str], columns: Mapping[str, str] | None = None
+    path: str | os.PathLike[str], columns: Mapping[str, str] | None = None, missing_ok: bool = False
 ) -> pd.DataFrame:
     """All snapshots as one long DataFrame: ``step`` first, then the data columns.
 
-    ``columns`` renames file columns, e.g. ``{"c_pgl[1]": "id1"}``; every key must exist.
+    ``columns`` renames file columns, e.g. ``{"c_pgl[1]": "id1"}``; every key must exist, unless
+    ``missing_ok`` (a whole renaming, such as an engine's ``dump_columns``, applied to a dump that
+    has some of its columns).
     """
     with _indexed(path) as (buf, index):
         _warn_truncation(path, index)
         if index.layout is None:
             return pd.DataFrame({"step": pd.Series(dtype=np.int64)})
-        names = _final_names(path, index.layout, columns)
+        names = _final_names(path, index.layout, columns, missing_ok)
         if "step" in names:
             raise DumpParseError(path, "a data column is named 'step'; rename it via columns=")
         frame = _parse_body(path, buf, index.snapshots, names)
@@ -125,14 +127,15 @@ def read_dump(
 
 
 def iter_snapshots(
-    path: str | os.PathLike[str], columns: Mapping[str, str] | None = None
+    path: str | os.PathLike[str], columns: Mapping[str, str] | None = None, missing_ok: bool = False
 ) -> Iterator[tuple[int, pd.DataFrame]]:
-    """Yield ``(step, frame)`` per snapshot, parsing one snapshot at a time."""
+    """Yield ``(step, frame)`` per snapshot, parsing one snapshot at a time (``columns`` and
+    ``missing_ok`` as for :func:`read_dump`)."""
     with _indexed(path) as (buf, index):
         _warn_truncation(path, index)
         if index.layout is None:
             return
-        names = _final_names(path, index.layout, columns)
+        names = _final_names(path, index.layout, columns, missing_ok)
         for snap in index.snapshots:
             yield snap.step, _parse_body(path, buf, [snap], names)
 
@@ -343,12 +346,12 @@ def _count_mismatch(snap: _Snapshot, lines: int) -> str:
 
 
 def _final_names(
-    path: str | os.PathLike[str], layout: _Layout, columns: Mapping[str, str] | None
+    path: str | os.PathLike[str], layout: _Layout, columns: Mapping[str, str] | None, missing_ok: bool = False
 ) -> list[str]:
-    """Column names after renaming; unknown keys and duplicate results raise."""
+    """Column names after renaming; unknown keys (unless ``missing_ok``) and duplicate results raise."""
     columns = columns or {}
     unknown = sorted(set(columns) - set(layout.names))
-    if unknown:
+    if unknown and not missing_ok:
         raise DumpParseError(
             path, f"columns {unknown} are not in the dump (it has {list(layout.names)})"
         )

@@ -3,7 +3,9 @@ measures (issue: flexible membrane, seed 000 §3).
 
 With ``boundary: membrane`` the solver dumps the membrane sphere centres at every table row
 (``membrane.dump``) and writes ``table_membrane.txt`` (step, the axial force the membrane
-carries between the platens, the radial force of the grains on it, the intact bonds). ctt then
+carries between the platens, the intact bonds; with an engine that measures them in-process, the
+grains' forces on the membrane too: ``Engine.membrane_forces_in_table``, the contract's
+MEMBRANE_MEASURED_COLUMNS; otherwise ctt measures them from ``contact_forces.dump``). ctt then
 measures, per row:
 
 - V: the volume enclosed by the membrane's inner surface (centres offset inward by d_m/2) and the
@@ -24,16 +26,17 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from orchestrator.control.membrane import radial_pressure_load
+from orchestrator.core.errors import ParseError
+from orchestrator.engines import Engine, contract
 from orchestrator.plan.membrane_lattice import enclosed_volume, nodal_pressure_forces, radius_profile
 from orchestrator.plan.membrane import MEMBRANE_JSON
-from orchestrator.parse.dumps import iter_snapshots, read_dump
-
-MEMBRANE_DUMP = "membrane.dump"
-MEMBRANE_TABLE = "table_membrane.txt"
+from orchestrator.parse.dumps import read_dump
+from orchestrator.parse.outputs import EngineLike, iter_engine_snapshots, resolve
 
 
 def has_membrane(run_dir: Path) -> bool:
-    return (Path(run_dir) / MEMBRANE_DUMP).exists()
+    return (Path(run_dir) / contract.MEMBRANE_DUMP).exists()
 
 
 def membrane_record(run_dir: Path) -> dict:
@@ -56,7 +59,7 @@ def membrane_positions(run_dir: Path) -> dict[int, np.ndarray]:
     """{step: (N, 3) centres} from membrane.dump (ids 1..N in lattice order). Parsing a run reads
     it for the volume, the measured forces and the profiles: it is parsed once per file content
     (the arrays are shared: do not modify them)."""
-    return _positions(*_stamp(Path(run_dir) / MEMBRANE_DUMP))
+    return _positions(*_stamp(Path(run_dir) / contract.MEMBRANE_DUMP))
 
 
 @lru_cache(maxsize=4)
@@ -85,12 +88,12 @@ def equal_volume_radii(run_dir: Path, raw: pd.DataFrame) -> np.ndarray:
     return radii
 
 
-def membrane_table(run_dir: Path, table: pd.DataFrame) -> pd.DataFrame:
+def membrane_table(run_dir: Path, table: pd.DataFrame, engine: EngineLike = None) -> pd.DataFrame:
     """Per shear row: the membrane's axial force and its share of the deviator force, the radial
-    force of the grains on it, intact and broken bonds."""
+    force of the grains on it, intact and broken bonds (``engine``: as for membrane_forces)."""
     record = membrane_record(run_dir)
     n_bonds = len(record["bonds"])
-    own = membrane_forces(run_dir)
+    own = membrane_forces(run_dir, engine)
     shear = table[table["stage"] == "shear"][["step", "eps_a", "q", "wall_radius"]]
     merged = shear.merge(own, on="step", how="inner")
     deviator_force = merged["q"] * math.pi * merged["wall_radius"] ** 2
@@ -110,7 +113,7 @@ def invaded_spheres(run_dir: Path, rows: pd.DataFrame, free: np.ndarray) -> np.n
     sinking into the sample's pores (the bonds are too soft for the cell pressure; the membrane no
     longer confines). ``free``: the mask of the spheres not in the end rows. NaN where the
     membrane was not dumped."""
-    d_grain = float(json.loads((Path(run_dir) / "plan.json").read_text())["d_mean"])
+    d_grain = float(json.loads((Path(run_dir) / contract.PLAN_JSON).read_text())["d_mean"])
     positions = membrane_positions(run_dir)
     out = np.full(len(rows), np.nan)
     for k, (step, radius) in enumerate(zip(rows["step"].to_numpy(), rows["wall_radius"].to_numpy())):
@@ -140,42 +143,49 @@ def membrane_profiles(run_dir: Path, table: pd.DataFrame, strains: tuple[float, 
     return pd.DataFrame(rows)
 
 
-def membrane_forces(run_dir: Path) -> pd.DataFrame:
-    """Per shear row, one convention for both engines: ``axial_force``, the axial force the
+def membrane_forces(run_dir: Path, engine: EngineLike = None) -> pd.DataFrame:
+    """Per shear row, one convention for every engine: ``axial_force``, the axial force the
     membrane itself carries between the platens (its bonds' pull on the end rows, N, compression
     positive); ``grain_force_top_row`` / ``grain_force_bottom_row``, the grains' axial load on the
     end rows, which belongs to the sample's axial stress; ``radial_force``,
-    ``transmitted_pressure``, ``intact_bonds`` (and LIGGGHTS' pressure-approximation errors).
+    ``transmitted_pressure``, ``intact_bonds`` (and, where ctt measures them, the
+    pressure-approximation errors).
 
-    YADE splits the end rows' forces in-process. LIGGGHTS' table has the end rows' total axial
-    force; the grains' part comes from the contact dump and is taken off here."""
-    own = read_membrane_table(run_dir)
-    if "radial_force" in own.columns:  # YADE
+    ``engine`` (adapter or name; None: the run directory's) says who splits the end rows' forces:
+    an engine with ``membrane_forces_in_table`` (YADE) does it in-process; otherwise (LIGGGHTS) the
+    table has the end rows' total axial force, and the grains' part comes from the contact dump
+    and is taken off here."""
+    engine = resolve(run_dir, engine)
+    own = read_membrane_table(run_dir, engine)
+    if engine.membrane_forces_in_table:
         return own
-    own = own.merge(measured_membrane_forces(run_dir), on="step", how="inner")
+    own = own.merge(measured_membrane_forces(run_dir, engine), on="step", how="inner")
     own["axial_force"] -= 0.5 * (own["grain_force_top_row"] + own["grain_force_bottom_row"])
     return own
 
 
-def read_membrane_table(run_dir: Path) -> pd.DataFrame:
-    """table_membrane.txt as written (YADE: step axial_force grain_force_top_row
-    grain_force_bottom_row radial_force transmitted_pressure intact_bonds; LIGGGHTS: step, the end
-    rows' total axial force, intact_bonds), one row per step: read it through membrane_forces."""
+def read_membrane_table(run_dir: Path, engine: EngineLike = None) -> pd.DataFrame:
+    """table_membrane.txt as written, one row per step (contract.MEMBRANE_MEASURED_COLUMNS from an
+    engine with ``membrane_forces_in_table``, else contract.MEMBRANE_TABLE_COLUMNS, with the end
+    rows' total axial force): read it through membrane_forces. ParseError if a column is missing."""
     from orchestrator.parse.table import check_steps_increase
 
-    own = pd.read_csv(Path(run_dir) / MEMBRANE_TABLE, sep=r"\s+", comment="#")
-    check_steps_increase(own["step"].to_numpy(), Path(run_dir) / MEMBRANE_TABLE)
+    engine = resolve(run_dir, engine)
+    path = Path(run_dir) / contract.TABLE_MEMBRANE
+    own = pd.read_csv(path, sep=r"\s+", comment="#")
+    expected = contract.MEMBRANE_MEASURED_COLUMNS if engine.membrane_forces_in_table else contract.MEMBRANE_TABLE_COLUMNS
+    missing = [c for c in expected if c not in own.columns]
+    if missing:
+        raise ParseError(f"{path}: lacks the output contract's columns {missing} ({engine.name} writes "
+                         f"{' '.join(expected)}; it has {' '.join(map(str, own.columns))})")
+    check_steps_increase(own["step"].to_numpy(), path)
     return own.drop_duplicates("step", keep="last").reset_index(drop=True)
 
 
-def _applied_radial_load(inner_rho: np.ndarray, n_around: int, row_rise: float, sigma3: float) -> np.ndarray:
-    """The inward radial load LIGGGHTS' fix addforce puts on each free sphere: sigma3 times the
-    chord 2 sin(π/n) ρ_inner times the row spacing (orchestrator.engines.liggghts.render.membrane_deck)."""
-    return sigma3 * 2.0 * math.sin(math.pi / n_around) * inner_rho * row_rise
-
-
-def measured_membrane_forces(run_dir: Path) -> pd.DataFrame:
-    """Per dumped step of a LIGGGHTS membrane run (YADE measures these in-process):
+def measured_membrane_forces(run_dir: Path, engine: EngineLike = None) -> pd.DataFrame:
+    """Per dumped step of a membrane run whose engine leaves these to ctt (LIGGGHTS; an engine with
+    ``membrane_forces_in_table`` measures them in-process), from contact_forces.dump
+    (contract.MEMBRANE_FORCE_COLUMNS):
 
     - ``radial_force``: the grains' outward radial force on all membrane spheres (N), from the
       grain-membrane contacts of contact_forces.dump;
@@ -191,36 +201,37 @@ def measured_membrane_forces(run_dir: Path) -> pd.DataFrame:
     Parsing a run needs these twice (σr of the table, membrane.csv): they are computed once per
     content of the files they come from."""
     run_dir = Path(run_dir)
-    files = [run_dir / name for name in (MEMBRANE_JSON, "plan.json", "table_shear.txt", "contact_forces.dump",
-                                         MEMBRANE_DUMP)]
-    return _measured_forces(str(run_dir), tuple(_stamp(f) for f in files)).copy()
+    files = [run_dir / name for name in (MEMBRANE_JSON, contract.PLAN_JSON, contract.TABLE_SHEAR,
+                                         contract.CONTACT_FORCES_DUMP, contract.MEMBRANE_DUMP)]
+    return _measured_forces(str(run_dir), resolve(run_dir, engine), tuple(_stamp(f) for f in files)).copy()
 
 
 @lru_cache(maxsize=4)
-def _measured_forces(run_dir_text: str, stamps: tuple) -> pd.DataFrame:
+def _measured_forces(run_dir_text: str, engine: Engine, stamps: tuple) -> pd.DataFrame:
     from orchestrator.parse.table import read_raw_table
 
     run_dir = Path(run_dir_text)
     record = membrane_record(run_dir)
-    raw = read_raw_table(run_dir / "table_shear.txt")
-    plan = json.loads((Path(run_dir) / "plan.json").read_text())
+    raw = read_raw_table(run_dir / contract.TABLE_SHEAR)
+    plan = json.loads((run_dir / contract.PLAN_JSON).read_text())
     n_grains, sigma3 = int(plan["n_particles"]), float(plan["sigma3"])
     d, n_around, n_rows = float(record["diameter"]), int(record["n_around"]), int(record["n_rows"])
     triangles = np.asarray(record["triangles"], dtype=int)
     free = np.asarray(record["end"]) == 0
     # one frame per step (a step dumped twice, by the reference row's write_dump and the periodic
     # dump, would count its contacts twice): the last frame of each step
-    frames = {step: frame for step, frame in iter_snapshots(Path(run_dir) / "contact_forces.dump")}
+    frames = dict(iter_engine_snapshots(run_dir / contract.CONTACT_FORCES_DUMP, engine,
+                                        contract.MEMBRANE_FORCE_COLUMNS))
     contacts = pd.concat([f.assign(step=s) for s, f in frames.items()], ignore_index=True)
-    ids1, ids2 = contacts["c_pgs[7]"].to_numpy(), contacts["c_pgs[8]"].to_numpy()
+    ids1, ids2 = contacts["id1"].to_numpy(), contacts["id2"].to_numpy()
     first_is_membrane = (ids1 > n_grains) & (ids2 <= n_grains)
     second_is_membrane = (ids2 > n_grains) & (ids1 <= n_grains)
     keep = first_is_membrane | second_is_membrane
     c = contacts[keep]
     m1 = first_is_membrane[keep]
-    force_on_membrane = np.where(m1[:, None], 1.0, -1.0) * c[["c_pgs[10]", "c_pgs[11]", "c_pgs[12]"]].to_numpy()
-    xy = np.where(m1[:, None], c[["c_pgs[1]", "c_pgs[2]"]].to_numpy(), c[["c_pgs[4]", "c_pgs[5]"]].to_numpy())
-    node = np.where(m1, c["c_pgs[7]"].to_numpy(), c["c_pgs[8]"].to_numpy()).astype(int) - n_grains - 1
+    force_on_membrane = np.where(m1[:, None], 1.0, -1.0) * c[contract.FORCE_COLUMNS].to_numpy()
+    xy = np.where(m1[:, None], c[["x1", "y1"]].to_numpy(), c[["x2", "y2"]].to_numpy())
+    node = np.where(m1, c["id1"].to_numpy(), c["id2"].to_numpy()).astype(int) - n_grains - 1
     radial = (force_on_membrane[:, 0] * xy[:, 0] + force_on_membrane[:, 1] * xy[:, 1]) / np.hypot(xy[:, 0], xy[:, 1])
     ends = np.asarray(record["end"])[node]
     per_step = pd.DataFrame({"step": c["step"].to_numpy(), "radial": radial, "free": free[node],
@@ -239,7 +250,7 @@ def _measured_forces(run_dir_text: str, stamps: tuple) -> pd.DataFrame:
         rho = np.hypot(pos[:, 0], pos[:, 1])
         inner = pos.copy()
         inner[:, :2] -= 0.5 * d * pos[:, :2] / rho[:, None]
-        applied = _applied_radial_load(rho - 0.5 * d, n_around, (h - d) / (n_rows - 1), sigma3)
+        applied = radial_pressure_load(rho - 0.5 * d, n_around, (h - d) / (n_rows - 1), sigma3)
         exact_vec = nodal_pressure_forces(inner, triangles, sigma3)
         applied_vec = np.zeros_like(exact_vec)
         applied_vec[:, :2] = -applied[:, None] * pos[:, :2] / rho[:, None]

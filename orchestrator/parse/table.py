@@ -1,6 +1,10 @@
-"""LIGGGHTS outputs -> the canonical test table (same columns and definitions for every engine).
+"""Any engine's outputs -> the canonical test table (same columns and definitions for every engine).
 
-Canonical columns (SI, compression positive), shared with the YADE engine:
+Every engine writes the files, raw tables and dumps of the output contract
+(:mod:`orchestrator.engines.contract`), so this one parser reads them all; the engine's adapter
+maps the dump columns it cannot name itself (:mod:`orchestrator.parse.outputs`).
+
+Canonical columns (SI, compression positive; contract.CANONICAL_COLUMNS):
 step, time, eps_a, eps_r, eps_v, sigma_a, sigma_r, q, p, stress_ratio, porosity, void_ratio,
 coordination, inertia_number, unbalanced, wall_radius, height, stage.
 
@@ -27,22 +31,17 @@ import numpy as np
 import pandas as pd
 
 from orchestrator.core.errors import ParseError
-from orchestrator.parse.dumps import DumpParseError, TruncatedDumpWarning, read_dump
+from orchestrator.engines import contract
+from orchestrator.parse.dumps import DumpParseError, TruncatedDumpWarning
+from orchestrator.parse.outputs import EngineLike, read_engine_dump, resolve
 
-CANONICAL_COLUMNS = ["step", "time", "eps_a", "eps_r", "eps_v", "sigma_a", "sigma_r", "q", "p", "stress_ratio",
-                     "porosity", "void_ratio", "coordination", "inertia_number", "unbalanced", "wall_radius",
-                     "height", "stage"]
-RAW_COLUMNS = ["step", "z_top", "z_bottom", "wall_radius", "force_top", "force_bottom", "force_radial",
-               "contact_ends", "force_sq_sum", "kinetic_energy"]
-CONTACT_COLUMNS = {f"c_pgs[{i}]": name for i, name in enumerate(
-    ["x1", "y1", "z1", "x2", "y2", "z2", "id1", "id2", "periodic", "fx", "fy", "fz",
-     "fnx", "fny", "fnz", "ftx", "fty", "ftz"], start=1)}
-FORCE_COLUMNS = {"c_pgs[10]": "fx", "c_pgs[11]": "fy", "c_pgs[12]": "fz"}
-_SHEAR_START = re.compile(r"^CTT_STAGE shear h0 (\S+) R0 (\S+)", re.MULTILINE)
+CANONICAL_COLUMNS = contract.CANONICAL_COLUMNS
+RAW_COLUMNS = contract.RAW_COLUMNS
+_SHEAR_START = re.compile(rf"^{contract.STAGE} shear h0 (\S+) R0 (\S+)", re.MULTILINE)
 
 
 def read_raw_table(path: Path) -> pd.DataFrame:
-    """A table written by the deck's fix print (header line, then numbers; last line may be cut)."""
+    """A raw table (contract.RAW_COLUMNS): a header line, then numbers; the last line may be cut."""
     if not path.exists():
         raise ParseError(f"{path}: table missing")
     lines = path.read_text().splitlines()
@@ -77,13 +76,12 @@ def check_steps_increase(steps: np.ndarray, path: Path) -> None:
 
 
 def shear_reference(run_dir: Path) -> tuple[float, float]:
-    """(h0, R0) printed by the deck at the start of shear."""
-    for name in ("log.liggghts", "stdout.txt"):
-        path = run_dir / name
-        if path.exists():
-            match = _SHEAR_START.search(path.read_text(errors="replace"))
-            if match:
-                return float(match.group(1)), float(match.group(2))
+    """(h0, R0) the solver printed on its stdout at the start of shear (``CTT_STAGE shear h0 R0``)."""
+    path = Path(run_dir) / contract.STDOUT
+    if path.exists():
+        match = _SHEAR_START.search(path.read_text(errors="replace"))
+        if match:
+            return float(match.group(1)), float(match.group(2))
     raise ParseError(f"{run_dir}: no 'CTT_STAGE shear' line: the run did not reach the shear stage")
 
 
@@ -127,21 +125,23 @@ def canonical_table(raw: pd.DataFrame, stage: str, *, h0: float, r0: float, dt: 
     return table[CANONICAL_COLUMNS]
 
 
-def read_contact_forces(run_dir: Path, n_particles: int | None = None) -> pd.DataFrame | None:
-    """The per-row contact-force dump (fx, fy, fz per contact), or None. Where the dump also has
-    the pair ids (LIGGGHTS membrane runs), only grain-grain contacts (ids <= n_particles) are kept."""
-    path = run_dir / "contact_forces.dump"
+def read_contact_forces(run_dir: Path, n_particles: int | None = None, engine: EngineLike = None
+                        ) -> pd.DataFrame | None:
+    """The per-row contact-force dump (step, fx, fy, fz per contact), or None. Where the dump also
+    has the pair ids (contract.MEMBRANE_FORCE_COLUMNS), only grain-grain contacts (ids <=
+    n_particles) are kept."""
+    path = Path(run_dir) / contract.CONTACT_FORCES_DUMP
     if not path.exists() or path.stat().st_size == 0:
         return None
     try:
-        frame = read_dump(path)
+        frame = read_engine_dump(path, resolve(run_dir, engine), contract.FORCE_COLUMNS)
     except DumpParseError:
         return None
-    if n_particles is not None and "c_pgs[7]" in frame.columns:
-        frame = frame[(frame["c_pgs[7]"] <= n_particles) & (frame["c_pgs[8]"] <= n_particles)]
-    if not set(FORCE_COLUMNS) <= set(frame.columns):
+    if not set(contract.FORCE_COLUMNS) <= set(frame.columns):
         return None
-    return frame[["step", *FORCE_COLUMNS]].rename(columns=FORCE_COLUMNS).reset_index(drop=True)
+    if n_particles is not None and {"id1", "id2"} <= set(frame.columns):
+        frame = frame[(frame["id1"] <= n_particles) & (frame["id2"] <= n_particles)]
+    return frame[["step", *contract.FORCE_COLUMNS]].reset_index(drop=True)
 
 
 PLAN_KEYS = ("sizes", "timestep", "n_particles", "sigma3", "d_mean", "m_mean")
@@ -149,7 +149,7 @@ PLAN_KEYS = ("sizes", "timestep", "n_particles", "sigma3", "d_mean", "m_mean")
 
 def read_plan(run_dir: Path) -> dict:
     """plan.json of a run directory, checked for the keys the parser needs (ParseError otherwise)."""
-    path = Path(run_dir) / "plan.json"
+    path = Path(run_dir) / contract.PLAN_JSON
     try:
         plan = json.loads(path.read_text())
     except FileNotFoundError:
@@ -162,20 +162,23 @@ def read_plan(run_dir: Path) -> dict:
     return plan
 
 
-def parse_run(run_dir: Path) -> pd.DataFrame:
-    """The canonical table of a LIGGGHTS run directory (isotropic rows, then shear rows)."""
+def parse_run(run_dir: Path, engine: EngineLike = None) -> pd.DataFrame:
+    """The canonical table of a run directory of any engine (isotropic rows, then shear rows).
+    ``engine``: the adapter or name of the engine that wrote it (None: read from the directory)."""
     from orchestrator.parse.membrane import equal_volume_radii, has_membrane, membrane_forces
 
+    run_dir = Path(run_dir)
     plan = read_plan(run_dir)
+    engine = resolve(run_dir, engine)
     h0, r0 = shear_reference(run_dir)
-    shear = read_raw_table(run_dir / "table_shear.txt")
+    shear = read_raw_table(run_dir / contract.TABLE_SHEAR)
     if has_membrane(run_dir) and len(shear):
         # the sample volume comes from the triangulated membrane: its equal-volume radius
         shear["wall_radius"] = equal_volume_radii(run_dir, shear)
         r0 = float(shear["wall_radius"].iloc[0])
         # σr from the grains' force on the membrane; σa also counts the grains' load on the end
         # rows, which are fixed to the platens (the membrane's own load is reported apart)
-        forces = membrane_forces(run_dir).set_index("step")
+        forces = membrane_forces(run_dir, engine).set_index("step")
         shear["force_radial"] = shear["step"].map(forces["radial_force"]).to_numpy()
         shear["force_top"] += shear["step"].map(forces["grain_force_top_row"]).fillna(0.0).to_numpy()
         shear["force_bottom"] += shear["step"].map(forces["grain_force_bottom_row"]).fillna(0.0).to_numpy()
@@ -183,33 +186,36 @@ def parse_run(run_dir: Path) -> pd.DataFrame:
     common = dict(h0=h0, r0=r0, dt=plan["timestep"], solid_volume=solids, n_particles=plan["n_particles"],
                   sigma3=plan["sigma3"], d_mean=plan["d_mean"], m_mean=plan["m_mean"])
     frames = []
-    iso_path = run_dir / "table_isotropic.txt"
+    iso_path = run_dir / contract.TABLE_ISOTROPIC
     if iso_path.exists():
         iso = read_raw_table(iso_path)
         if len(iso):
             frames.append(canonical_table(iso, "isotropic", **common))
     if len(shear):
-        frames.append(canonical_table(shear, "shear", forces=read_contact_forces(run_dir, plan["n_particles"]),
-                                      **common))
+        forces = read_contact_forces(run_dir, plan["n_particles"], engine)
+        frames.append(canonical_table(shear, "shear", forces=forces, **common))
     if not frames:
         raise ParseError(f"{run_dir}: no table rows")
     return pd.concat(frames, ignore_index=True)
 
 
-PARTICLE_COLUMNS = {"x": "x", "y": "y", "z": "z", "radius": "radius", "vx": "vx", "vy": "vy", "vz": "vz",
-                    "fx": "fx", "fy": "fy", "fz": "fz", "omegax": "wx", "omegay": "wy", "omegaz": "wz"}
+#: the particles frame calls the angular velocities wx, wy, wz (contract: omegax, omegay, omegaz)
+ANGULAR_VELOCITY = {"omegax": "wx", "omegay": "wy", "omegaz": "wz"}
 
 
-def read_particles(run_dir: Path) -> pd.DataFrame:
+def read_particles(run_dir: Path, engine: EngineLike = None) -> pd.DataFrame:
     """Per-particle snapshots: step, id, type, x, y, z, radius, vx.., fx.., wx.. (SI)."""
-    return read_dump(run_dir / "particles.dump", columns=PARTICLE_COLUMNS)
+    frame = read_engine_dump(Path(run_dir) / contract.PARTICLES_DUMP, resolve(run_dir, engine),
+                             contract.PARTICLE_COLUMNS)
+    return frame.rename(columns=ANGULAR_VELOCITY)
 
 
-def read_contacts(run_dir: Path) -> pd.DataFrame:
+def read_contacts(run_dir: Path, engine: EngineLike = None) -> pd.DataFrame:
     """Grain-grain contact snapshots: step, id1, id2, total/normal/tangential force, branch vector
-    and unit normal (grain-membrane contacts of LIGGGHTS membrane runs are left out, as in YADE's dumps)."""
-    frame = read_dump(run_dir / "contacts.dump", columns=CONTACT_COLUMNS)
-    plan_path = run_dir / "plan.json"
+    and unit normal (contacts with membrane spheres, ids above the grains', are left out)."""
+    run_dir = Path(run_dir)
+    frame = read_engine_dump(run_dir / contract.CONTACTS_DUMP, resolve(run_dir, engine), contract.CONTACT_COLUMNS)
+    plan_path = run_dir / contract.PLAN_JSON
     if plan_path.exists():
         n = json.loads(plan_path.read_text())["n_particles"]
         frame = frame[(frame["id1"] <= n) & (frame["id2"] <= n)].reset_index(drop=True)

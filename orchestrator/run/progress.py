@@ -1,8 +1,9 @@
 """Live progress of a running solver, read from the files it is writing (never raises).
 
-The stage comes from the ``CTT_STAGE <name>`` lines both engines print (generation, isotropic,
-membrane, shear); in shear, the axial strain comes from the last complete numeric row of
-``table_shear.txt`` and h0 from the ``CTT_STAGE shear h0 ...`` line. A file may be missing,
+The files, columns and marker lines are the output contract's (orchestrator.engines.contract),
+the same for every engine. The stage comes from the ``CTT_STAGE <name>`` lines on the solver's
+stdout (generation, isotropic, membrane, shear); in shear, the axial strain comes from the last
+complete numeric row of ``table_shear.txt`` and h0 from the ``CTT_STAGE shear h0 ...`` line. A file may be missing,
 empty, cut in the middle of a line, or hold a header or the solver's own comment lines for a
 while (LIGGGHTS writes ``# Fix print output for fix ...``): every such state is only "no news".
 """
@@ -16,10 +17,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional
 
-from orchestrator.parse.table import RAW_COLUMNS
+from orchestrator.engines import contract
 
-TABLE_COLUMNS = len(RAW_COLUMNS)  # the columns of the raw tables both engines write
-TABLES = {"isotropic": "table_isotropic.txt", "shear": "table_shear.txt"}
+TABLE_COLUMNS = len(contract.RAW_COLUMNS)  # the columns of the raw tables every engine writes
+TABLES = {"isotropic": contract.TABLE_ISOTROPIC, "shear": contract.TABLE_SHEAR}
+#: the start of a stage line, as bytes
+_STAGE = contract.STAGE.encode() + b" "
 TAIL_BYTES = 8192
 
 
@@ -71,7 +74,7 @@ class ProgressReader:
 
     def _scan_stdout(self) -> None:
         try:
-            with open(self.path / "stdout.txt", "rb") as handle:
+            with open(self.path / contract.STDOUT, "rb") as handle:
                 handle.seek(0, os.SEEK_END)
                 if handle.tell() < self._offset:  # truncated: start again
                     self._offset, self._partial = 0, b""
@@ -83,7 +86,7 @@ class ProgressReader:
         lines = (self._partial + data).split(b"\n")
         self._partial = lines.pop()
         for line in lines:
-            if line.startswith(b"CTT_STAGE "):
+            if line.startswith(_STAGE):
                 self._stage_line(line.decode(errors="replace").split())
 
     def _stage_line(self, parts: list[str]) -> None:

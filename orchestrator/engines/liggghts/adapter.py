@@ -29,6 +29,8 @@ class Liggghts(Engine):
     install_hint = ("install it with: sudo apt-get update && sudo apt-get install -y liggghts "
                     "(or set CTT_LIGGGHTS to the binary)")
     dump_columns = DUMP_COLUMNS
+    #: the deck cannot tell a membrane sphere's grain forces from its bond forces in-process
+    membrane_forces_in_table = False
     startup_version = r"LIGGGHTS \(Version ([^)]*)\)"
     version_flag = "-h"
     version_pattern = r"LIGGGHTS \(Version ([^)]*)\)"
