@@ -8,7 +8,7 @@ import pytest
 from orchestrator.diagnose.noise import (FLOOR_FRACTION, build_noise, chi2, correlated_noise, effective_size,
                                          lag1_correlation, measurement_sigma, pooled_variance)
 from orchestrator.diagnose.observation import Curve, build_layout
-from orchestrator.diagnose.workflow import rms_gap
+from orchestrator.diagnose.gaps import rms_gap
 
 from .diagnose_curves import measured, peaked_curve
 

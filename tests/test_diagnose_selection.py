@@ -186,7 +186,7 @@ def test_a_decision_that_fails_only_the_noise_margin_asks_for_more_seeds():
     """ΔBIC −27.9 at K = 4 with a DEM-noise sd of 9.1 needs −33.3: sd falls as 1/sqrt(K), so
     K' = ceil(4 (3 × 9.1 / 21.9)²) + 1 = 8 seeds would meet it; none for a weak or a
     left-out-worse decision, or beyond the cap."""
-    from orchestrator.diagnose.workflow import _seeds_needed
+    from orchestrator.diagnose.decision import seeds_needed as _seeds_needed
 
     marginal = decide(100.0, 2, 68.0, 3, 60.0, loo_base=80.0, loo_ext=60.0, at_null=False, noise_sd=9.1)
     assert not marginal.accepted and marginal.delta_bic == pytest.approx(-27.9, abs=0.1)

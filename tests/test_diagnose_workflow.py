@@ -6,81 +6,23 @@ seed-dependent correlated noise like a small packing."""
 from __future__ import annotations
 
 import json
-import zlib
 
 import numpy as np
 import pytest
 
 import orchestrator.diagnose.workflow as workflow
-from orchestrator.diagnose.noise import correlated_noise
+from orchestrator.diagnose.decision import bound_notes, is_rival, prefer_within_priors
 from orchestrator.diagnose.observation import Curve
+from orchestrator.diagnose.parameters import base_parameters
 from orchestrator.diagnose.report import write_report
-from orchestrator.diagnose.runs import Evaluator, Prediction
 from orchestrator.diagnose.synth import write_measured
 from orchestrator.core.errors import SpecError
 from orchestrator.spec.model import Spec
-from orchestrator.spec.loading import load_spec, spec_hash
+from orchestrator.spec.loading import load_spec
 
 from .conftest import SMOKE
-
-EPS = np.linspace(0.0, 0.1, 51)
-
-
-def analytic_curve(spec: Spec, noise: float = 1.0) -> Curve:
-    """A triaxial-like response: friction raises the peak and dilation (saturating), kn and
-    ks/kn the modulus, rolling resistance mostly the large-strain strength."""
-    c = spec.contact
-    s3 = spec.stages.isotropic.sigma3
-    mu, mur = c.friction, c.rolling_friction or 0.0
-    e_mod = 15e6 * (c.kn / 1e5) ** 0.5 * (c.ks / c.kn) ** 0.4 * (s3 / 1e5) ** 0.5
-    q_peak = s3 * (0.6 + 1.4 * mu / (0.3 + mu))
-    q_res = s3 * (0.6 + 0.4 * mu / (0.3 + mu) + 1.2 * mur / (0.05 + mur))
-    q = np.tanh(e_mod * EPS / q_peak) * (q_res + (q_peak - q_res) * np.exp(-EPS / 0.04))
-    dil = 0.1 + 0.3 * mu / (0.3 + mu) + 0.1 * mur / (0.05 + mur)
-    eps_v = 0.4 * EPS * np.exp(-EPS / 0.01) - dil * EPS
-    rng = np.random.default_rng(zlib.crc32(spec_hash(spec).encode()))  # chaotic: every spec its own noise
-    q = q + noise * correlated_noise(EPS, 0.08 * s3, 0.01, rng)
-    eps_v = eps_v + noise * correlated_noise(EPS, 1e-3, 0.01, rng)
-    return Curve(EPS.copy(), q, eps_v)
-
-
-class AnalyticEvaluator(Evaluator):
-    """The Evaluator with the solver replaced by :func:`analytic_curve` (no run directories)."""
-
-    def evaluate(self, thetas, label="batch", seeds=None, tests=None):
-        seeds = list(seeds) if seeds is not None else self.seeds
-        out = []
-        for theta in thetas:
-            curves = []
-            for test in tests if tests is not None else self.tests:
-                block = []
-                for k in seeds:
-                    curve = analytic_curve(self.spec(theta, test, k))
-                    for effect in self.effects.values():
-                        name = effect.parameter.name
-                        if effect.kind == "transform" and name in theta:
-                            curve = effect.apply_curve(curve, theta[name], self.base)
-                    block.append(curve)
-                    self.stats.started += 1
-                curves.append(block)
-            out.append(Prediction(dict(theta), curves, [[] for _ in curves]))
-        self.stats.batches += 1
-        return out
-
-
-def _measured(tmp_path, base: Spec, rolling: float) -> list[str]:
-    files = []
-    for s3 in (60e3, 100e3, 140e3):
-        truth = base.model_copy(update={"seed": 999, "contact": base.contact.model_copy(
-            update={"rolling_friction": rolling or None}),
-            "stages": base.stages.model_copy(update={"isotropic": base.stages.isotropic.model_copy(
-                update={"sigma3": s3})})})
-        curve = analytic_curve(truth, noise=0.7)
-        path = tmp_path / f"m{int(s3 / 1e3)}.csv"
-        write_measured(path, curve, s3, 0.005 * s3, 1e-4, "analytic truth")
-        files.append(str(path))
-    return files
-
+from .diagnose_curves import EPS, AnalyticEvaluator, analytic_curve
+from .diagnose_curves import measured_files as _measured
 
 @pytest.fixture
 def analytic(monkeypatch):
@@ -159,18 +101,18 @@ def test_a_refit_on_the_bound_of_a_prior_is_noted():
     from orchestrator.diagnose.effects import LIBRARY
 
     base = load_spec(SMOKE)
-    params = {p.name: p for p, _ in workflow.base_parameters(base)}
+    params = {p.name: p for p, _ in base_parameters(base)}
     effect = LIBRARY["membrane_restraint"].parameter
     params[effect.name] = effect
     names = ["friction", "stiffness", effect.name]
     lo = np.array([params["friction"].to_x(0.05), params["stiffness"].to_x(2e4), 0.0])
     hi = np.array([params["friction"].to_x(2.0), params["stiffness"].to_x(5e5), 1.0])
     pinned = np.array([hi[0], 0.5 * (lo[1] + hi[1]), 1.0])
-    notes = workflow.bound_notes(names, pinned, lo, hi, params)
+    notes = bound_notes(names, pinned, lo, hi, params)
     assert len(notes) == 2 and notes[0].startswith("friction ends on the upper bound of its prior (2)")
     assert "membrane_em_tm ends on the upper bound" in notes[1]
     inside = np.array([0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), 0.0])  # the effect at its null value: fine
-    assert workflow.bound_notes(names, inside, lo, hi, params) == []
+    assert bound_notes(names, inside, lo, hi, params) == []
 
 
 def test_an_effect_whose_fit_ends_on_its_prior_bound_is_named_with_low_confidence(tmp_path, analytic, monkeypatch):
@@ -201,9 +143,9 @@ def test_an_explanation_within_the_priors_is_preferred_to_one_on_a_bound():
     its priors. The one within the priors comes first; among equals, the lower χ²."""
     chi2 = {"membrane_restraint": 128.0, "rolling_resistance": 299.0, "size_dispersion": 150.0}
     pinned = {"membrane_restraint": True, "rolling_resistance": False, "size_dispersion": False}
-    assert workflow.prefer_within_priors(list(chi2), chi2, pinned) == [
+    assert prefer_within_priors(list(chi2), chi2, pinned) == [
         "size_dispersion", "rolling_resistance", "membrane_restraint"]
-    assert workflow.prefer_within_priors(list(chi2), chi2, {}) == [
+    assert prefer_within_priors(list(chi2), chi2, {}) == [
         "membrane_restraint", "size_dispersion", "rolling_resistance"]
 
 
@@ -211,8 +153,8 @@ def test_a_runner_up_on_a_prior_bound_is_no_rival_to_a_fit_within_the_priors():
     """Only a runner-up whose fit stays within its priors, or a first that needs a bound too, can
     make the verdict ambiguous."""
     bound = ["friction ends on the upper bound of its prior (1)"]
-    assert not workflow.is_rival([], bound)
-    assert workflow.is_rival([], []) and workflow.is_rival(bound, bound) and workflow.is_rival(bound, [])
+    assert not is_rival([], bound)
+    assert is_rival([], []) and is_rival(bound, bound) and is_rival(bound, [])
 
 
 def _size_bias(spec: Spec, d_ref: float) -> np.ndarray:

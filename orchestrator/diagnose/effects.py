@@ -4,7 +4,11 @@ An entry is data: a name, what it models, the signature it leaves on the curves,
 parameter(s) with a prior range, the value used for the sensitivity ("probe") run, and how it
 maps onto the model - a dotted spec key (``spec`` effects: new solver runs) or a transform of
 the result curves (``transform`` effects, :mod:`.transforms`: no solver run). ``available``
-says why an entry cannot be used with a given base spec (engine, contact law, missing key).
+says why an entry cannot be used with a given base spec (contact law, missing key, or what the
+spec's engine refuses). Which engine can run an effect is the engine adapter's answer
+(:meth:`orchestrator.engines.base.Engine.refusals`), never a list of engine names here: a spec
+effect is available when the adapter can represent the base spec with the effect at its probe
+value and at both ends of its prior (except the null value, where the base spec stays as it is).
 Add an effect by adding one :class:`Effect` to :data:`LIBRARY`.
 """
 
@@ -13,10 +17,15 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any, Callable, Optional
 
+import numpy as np
+
+from orchestrator.core.errors import SpecError
+from orchestrator.engines import ENGINE_NAMES, Engine, engine
+from orchestrator.spec.loading import parse_spec, spec_to_dict
 from orchestrator.spec.model import Spec, WallContact
 from orchestrator.diagnose import transforms
 from orchestrator.diagnose.observation import Curve
-from orchestrator.diagnose.parameters import Parameter, SpecDict, get_path, set_path
+from orchestrator.diagnose.parameters import Parameter, SpecDict, get_path, set_path, stated
 
 PLATEN_KEY = "platen_friction"
 
@@ -32,7 +41,6 @@ class Effect:
     parameter: Parameter
     probe: float
     kind: str = "spec"  # "spec" or "transform"
-    engines: tuple[str, ...] = ("liggghts", "yade")
     laws: tuple[str, ...] = ("linear", "hertz")
     expensive: bool = False
     null: Callable[[Spec], float] = field(default=lambda spec: 0.0, repr=False)
@@ -41,11 +49,45 @@ class Effect:
 
     def available(self, spec: Spec) -> Optional[str]:
         """None when usable with this base spec, else the reason why not."""
-        if spec.engine not in self.engines:
-            return f"not with engine {spec.engine} (only {', '.join(self.engines)})"
         if spec.contact.law not in self.laws:
             return f"not with contact law {spec.contact.law}"
-        return self.requires(spec) if self.requires else None
+        reason = self.requires(spec) if self.requires else None
+        if reason:
+            return reason
+        try:
+            variants = self.variants(spec)
+        except SpecError as exc:
+            return exc.lines[0]
+        refused = _refused(variants, engine(spec.engine))
+        if refused is None:
+            return None
+        others = [name for name in ENGINE_NAMES if _refused(variants, engine(name)) is None]
+        return f"not with engine {spec.engine}" + (f" (only {', '.join(others)})" if others else "") + f": {refused}"
+
+    def trial_values(self, spec: Spec) -> list[float]:
+        """The values an engine must be able to run: the probe and both ends of the prior, except the
+        null value (at which the base spec stays as it is)."""
+        p, null = self.parameter, self.null_value(spec)
+        return [v for v in dict.fromkeys((self.probe, p.lo, p.hi)) if not np.isclose(v, null)]
+
+    def variants(self, spec: Spec) -> list[tuple[str, Spec]]:
+        """The base spec with this effect at each trial value, named (none for a transform effect);
+        SpecError when one is not a valid spec."""
+        if self.kind != "spec":
+            return []
+        out = []
+        for value in self.trial_values(spec):
+            source = f"{self.name} = {value:g}"
+            out.append((source, parse_spec(self.apply_spec(spec_to_dict(spec), value, spec), source)))
+        return out
+
+    def engines_for(self, spec: Spec) -> list[str]:
+        """The engines whose adapter can run this base spec with the effect on (the spec's engine aside)."""
+        try:
+            variants = self.variants(spec)
+        except SpecError:
+            return []
+        return [name for name in ENGINE_NAMES if _refused(variants, engine(name)) is None]
 
     def null_value(self, spec: Spec) -> float:
         """The value that means 'effect off' for this base spec."""
@@ -104,8 +146,19 @@ def _membrane_boundary(data: SpecDict, bond_k: float, base: Spec) -> SpecDict:
     return set_path(data, "boundary", {**membrane, "bond_kn": float(bond_k), "bond_ks": float(bond_k)})
 
 
+def _refused(variants: list[tuple[str, Spec]], adapter: Engine) -> Optional[str]:
+    """What ``adapter`` refuses in the first variant it cannot run (None: it runs them all)."""
+    for source, variant in variants:
+        refusals = adapter.refusals(variant)
+        if refusals:
+            return "; ".join(r.line(source) for r in refusals)
+    return None
+
+
 def _kn_ks(spec: Spec) -> float:
-    return float(spec.contact.kn / spec.contact.ks) if spec.contact.law == "linear" else 1.0  # type: ignore[operator]
+    if spec.contact.law != "linear":
+        return 1.0
+    return stated(spec.contact.kn, "contact.kn") / stated(spec.contact.ks, "contact.ks")
 
 
 # --------------------------------------------------------------------------- the library
@@ -119,8 +172,7 @@ LIBRARY: dict[str, Effect] = {e.name: e for e in [
         "raises q at large strain (critical state) much more than sliding friction can; hardening towards "
         "the end of the test; more dilation",
         Parameter("rolling_friction", "contact.rolling_friction", 0.0, 0.2, description="rolling friction μr"),
-        probe=0.03, engines=("liggghts",),
-        null=lambda spec: spec.contact.rolling_friction or 0.0),
+        probe=0.03, null=lambda spec: spec.contact.rolling_friction or 0.0),
     Effect(
         "platen_friction", "end-platen friction",
         "Friction between the grains and the top and bottom platens (contact.wall.platen_friction; the lateral "
@@ -160,13 +212,13 @@ LIBRARY: dict[str, Effect] = {e.name: e for e in [
         probe=4.0e-8, kind="transform",
         transform=lambda c, v, spec: transforms.apparatus_compliance(c, v)),
     Effect(
-        "membrane_boundary", "flexible membrane boundary (YADE, expensive)",
+        "membrane_boundary", "flexible membrane boundary (expensive)",
         "Replace the rigid Lamé wall by the bonded-sphere membrane (boundary.type membrane) with bond stiffness "
-        "bond_kn = bond_ks. YADE only and far slower than a rigid wall: not a default candidate.",
+        "bond_kn = bond_ks. Far slower than a rigid wall: not a default candidate.",
         "non-uniform lateral deformation (barrelling), lower peak, stiffer late response from the membrane",
         Parameter("bond_k", "boundary.bond_kn", 100.0, 2000.0, unit="N/m", description="membrane bond stiffness",
                   apply=_membrane_boundary),
-        probe=500.0, engines=("yade",), laws=("linear",), expensive=True,
+        probe=500.0, laws=("linear",), expensive=True,
         null=lambda spec: 100.0),  # at the null value the rigid wall is kept (see Evaluator)
 ]}
 
@@ -185,10 +237,10 @@ def default_candidates(spec: Spec, include_expensive: bool = False) -> tuple[lis
     return usable, skipped
 
 
-def effect_dict(effect: Effect) -> dict[str, Any]:
-    """The entry as plain data (for reports)."""
+def effect_dict(effect: Effect, spec: Spec) -> dict[str, Any]:
+    """The entry as plain data (for reports), with the engines that can run it on ``spec``."""
     p = effect.parameter
     return {"name": effect.name, "title": effect.title, "description": effect.description,
             "signature": effect.signature, "kind": effect.kind, "parameter": p.name, "key": p.key,
-            "prior": [p.lo, p.hi], "unit": p.unit, "probe": effect.probe, "engines": list(effect.engines),
+            "prior": [p.lo, p.hi], "unit": p.unit, "probe": effect.probe, "engines": effect.engines_for(spec),
             "expensive": effect.expensive}

@@ -41,8 +41,8 @@ def mean_curve(curves: Sequence[Curve], grid: Optional[np.ndarray] = None) -> Cu
         end = min(float(c.eps_a[-1]) for c in curves)
         grid = curves[0].eps_a[curves[0].eps_a <= end * (1 + 1e-9)]
     q = np.mean([np.interp(grid, c.eps_a, c.q) for c in curves], axis=0)
-    has_v = all(c.eps_v is not None for c in curves)
-    v = np.mean([np.interp(grid, c.eps_a, c.eps_v) for c in curves], axis=0) if has_v else None  # type: ignore[arg-type]
+    with_v = [(c.eps_a, c.eps_v) for c in curves if c.eps_v is not None]
+    v = np.mean([np.interp(grid, e, ev) for e, ev in with_v], axis=0) if len(with_v) == len(curves) else None
     return Curve(np.asarray(grid, dtype=float), q, v)
 
 
@@ -107,12 +107,15 @@ class Layout:
         """The rows of block ``index`` for a curve (sampled at the block's strains first)."""
         block = self.blocks[index]
         sampled = curve.on(block.grid)
-        feats = curve_features(sampled.eps_a, sampled.q, sampled.eps_v if block.has_eps_v else None)
+        eps_v = sampled.eps_v if block.has_eps_v else None
+        if block.has_eps_v and eps_v is None:
+            raise ValueError(f"{block.label}: the measured test has eps_v, the model curve has none")
+        feats = curve_features(sampled.eps_a, sampled.q, eps_v)
         parts = [np.array([feats[name] for name in block.features])]
         keep = block.curve_mask
         parts.append(sampled.q[keep])
-        if block.has_eps_v:
-            parts.append(sampled.eps_v[keep])  # type: ignore[index]
+        if eps_v is not None:
+            parts.append(eps_v[keep])
         return np.concatenate(parts)
 
     def vector(self, curves: Sequence[Curve]) -> np.ndarray:
@@ -137,7 +140,7 @@ def build_layout(measured: Sequence[MeasuredData], model_end: Optional[float] = 
                                     f"strain range (up to {100 * (model_end or 0):.3g} %); allowed: a test that "
                                     f"overlaps the model's shear stage")
         has_v = data.eps_v is not None
-        feats = curve_features(grid, data.q[: len(grid)], data.eps_v[: len(grid)] if has_v else None)  # type: ignore[index]
+        feats = curve_features(grid, data.q[: len(grid)], None if data.eps_v is None else data.eps_v[: len(grid)])
         names = tuple(n for n in FEATURES if np.isfinite(feats[n]) and (has_v or not FEATURES[n].needs_eps_v))
         block = Block(data.label, require_sigma3(data), grid, names, has_v, data.height, data.diameter, data.specimens)
         blocks.append(block)

@@ -69,12 +69,24 @@ class Parameter:
             return self.apply(data, value, base)
         return set_path(data, self.key, float(value))
 
+    def standard_error(self, x: float, var: float) -> float:
+        """The standard error of the value at internal coordinate ``x`` whose variance there is ``var``."""
+        sx = math.sqrt(max(var, 0.0))
+        return self.from_x(x) * sx if self.log else (self.hi - self.lo) * sx
+
+
+def stated(value: Optional[float], key: str) -> float:
+    """A spec value that the contact law requires (the spec model refuses a spec without it)."""
+    if value is None:
+        raise ValueError(f"{key}: no value, but the contact law needs one")
+    return float(value)
+
 
 def _set_stiffness(data: SpecDict, value: float, base: Spec) -> SpecDict:
     """kn = value, with ks scaled by the same factor (the kn/ks ratio is kept)."""
-    factor = value / float(base.contact.kn)  # type: ignore[arg-type]
+    factor = value / stated(base.contact.kn, "contact.kn")
     data = set_path(data, "contact.kn", float(value))
-    return set_path(data, "contact.ks", float(f"{float(base.contact.ks) * factor:.9g}"))  # type: ignore[arg-type]
+    return set_path(data, "contact.ks", float(f"{stated(base.contact.ks, 'contact.ks') * factor:.9g}"))
 
 
 #: the prior of sliding friction: mineral and glass grains slide at μ 0.1-0.8 (quartz about 0.5).
@@ -91,14 +103,14 @@ def base_parameters(base: Spec, friction_range: tuple[float, float] = FRICTION_P
     lo, hi = min(friction_range[0], start_mu), max(friction_range[1], start_mu)
     out = [(Parameter("friction", "contact.friction", lo, hi, log=True, description="sliding friction μ"), start_mu)]
     if base.contact.law == "linear":
-        kn0 = float(base.contact.kn)  # type: ignore[arg-type]
+        kn0 = stated(base.contact.kn, "contact.kn")
         lo_k = kn0 / stiffness_factor
         lo_k = max(lo_k, engine(base.engine).contact_stiffness_floor(base))  # what the engine can map
         out.append((Parameter("stiffness", "contact.kn", lo_k, kn0 * stiffness_factor, log=True, unit="N/m",
                               description="normal contact stiffness kn (ks scaled with it)", apply=_set_stiffness),
                     kn0))
     else:
-        e0 = float(base.contact.youngs_modulus)  # type: ignore[arg-type]
+        e0 = stated(base.contact.youngs_modulus, "contact.youngs_modulus")
         out.append((Parameter("stiffness", "contact.youngs_modulus", e0 / stiffness_factor, e0 * stiffness_factor,
                               log=True, unit="Pa", description="grain Young's modulus (Hertz)"), e0))
     return out

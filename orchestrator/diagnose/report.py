@@ -29,9 +29,10 @@ from orchestrator.core.jsondata import json_safe
 from orchestrator.spec.loading import parse_spec
 from orchestrator.diagnose.effects import LIBRARY, effect_dict
 from orchestrator.diagnose.features import FEATURES
+from orchestrator.diagnose.gaps import rms_gap
 from orchestrator.diagnose.observation import Curve, mean_curve
 from orchestrator.diagnose.runs import apply_theta
-from orchestrator.diagnose.workflow import Diagnosis, rms_gap
+from orchestrator.diagnose.workflow import Diagnosis
 
 TEMPLATE = "report/diagnose.html.j2"
 STAGES = {"start": "base as given", "base": "calibrated base", "final": "extended"}
@@ -153,7 +154,8 @@ def _figures(d: Diagnosis, out: Path) -> list[dict[str, str]]:
             if key == "final":  # transform effects are part of the extended model
                 mean = _final_transform(d, curves, grid)
             top.plot(100 * grid, mean.q / 1e3, color=colors[key], label=label)
-            bottom.plot(100 * grid, 100 * mean.eps_v, color=colors[key])  # type: ignore[operator]
+            if mean.eps_v is not None:
+                bottom.plot(100 * grid, 100 * mean.eps_v, color=colors[key])
         top.set_ylabel("q (kPa)")
         bottom.set_ylabel("εv (%, compression +)")
         bottom.set_xlabel("εa (%)")
@@ -223,7 +225,7 @@ def write_report(d: Diagnosis, out: Path) -> dict[str, Any]:
                   "rho": {f"{d.layout.blocks[b].label}/{k}": v for (b, k), v in d.noise.rho.items()},
                   "n_eff": {f"{d.layout.blocks[b].label}/{k}": v for (b, k), v in d.noise.n_eff.items()},
                   "resolution": d.runs.get("resolution")},
-        "library": [effect_dict(e) for e in LIBRARY.values()],
+        "library": [effect_dict(e, d.base) for e in LIBRARY.values()],
     }
     (out / "diagnosis.json").write_text(json.dumps(json_safe(record), indent=2, ensure_ascii=False, default=str) + "\n")
     html = render_template(TEMPLATE, d=record, fmt=_fmt, stages=STAGES, features_info=FEATURES)

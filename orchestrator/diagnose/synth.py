@@ -37,7 +37,7 @@ from typing import Optional, Sequence
 import numpy as np
 
 from orchestrator.core.errors import CttError, SpecError
-from orchestrator.series.sweep import Member, Series, run_series
+from orchestrator.series.sweep import Member, Scalar, Series, run_series
 from orchestrator.spec.model import Spec
 from orchestrator.spec.loading import parse_spec, spec_to_dict
 from orchestrator.diagnose.effects import LIBRARY
@@ -182,9 +182,21 @@ def write_measured(path: Path, curve: Curve, sigma3: float, q_err: float, v_err:
     if specimens > 1:
         lines.append(f"# specimens = {specimens} (the curve is their mean)")
     lines.append("eps_a [%], q [kPa], eps_v [%], q_err [kPa], eps_v_err [%]")
-    for e, q, v in zip(curve.eps_a, curve.q, curve.eps_v):  # type: ignore[arg-type]
+    if curve.eps_v is None:
+        raise ValueError(f"{path}: the curve has no eps_v (the measured-data format has the column)")
+    for e, q, v in zip(curve.eps_a, curve.q, curve.eps_v):
         lines.append(f"{100 * e:.6f}, {q / 1e3:.6f}, {100 * v:.6f}, {q_err / 1e3:.6f}, {100 * v_err:.6f}")
     path.write_text("\n".join(lines) + "\n")
+
+
+def _member_values(sigma3: float, height: Optional[float], specimen: Optional[int]) -> dict[str, Scalar]:
+    """A truth run's values in the series record: σ3, and its height and specimen when it has them."""
+    values: dict[str, Scalar] = {"sigma3": sigma3}
+    if height is not None:
+        values["height"] = height
+    if specimen is not None:
+        values["specimen"] = specimen
+    return values
 
 
 def synth(base: Spec, effects: dict[str, float], sigma3: Sequence[float], out: Path, runs_root: Path,
@@ -204,9 +216,7 @@ def synth(base: Spec, effects: dict[str, float], sigma3: Sequence[float], out: P
     conditions = synth_conditions(sigma3, heights)
     by_specimen = [truth_specs(base, effects, sigma3, seed, scale, heights, r) for r in range(specimens)]
     specs = by_specimen[0]
-    members = [Member(len(conditions) * r + i + 1,
-                      {"sigma3": s} | ({} if h is None else {"height": h}) | ({"specimen": r + 1} if specimens > 1 else {}),
-                      spec)
+    members = [Member(len(conditions) * r + i + 1, _member_values(s, h, r + 1 if specimens > 1 else None), spec)
                for r, row in enumerate(by_specimen) for i, ((s, h), spec) in enumerate(zip(conditions, row))]
     series = Series(f"synth-{base.name[:40]}", "ctt synth", {}, "product", members)
     record_dir = run_series(series, Path(runs_root), workers=workers, quiet=True)
@@ -228,7 +238,9 @@ def synth(base: Spec, effects: dict[str, float], sigma3: Sequence[float], out: P
         curve = sample_curve(apparatus_effects(truth_curve, effects, base), every)
         q_sigma = noise.q_sigma(float(np.max(curve.q)))
         q = curve.q + correlated_noise(curve.eps_a, q_sigma, noise.corr, rng)
-        v = curve.eps_v + correlated_noise(curve.eps_a, noise.eps_v, noise.corr, rng)  # type: ignore[operator]
+        if curve.eps_v is None:
+            raise CttError(f"ctt synth: the truth run at sigma3 = {s:g} Pa has no eps_v")
+        v = curve.eps_v + correlated_noise(curve.eps_a, noise.eps_v, noise.corr, rng)
         path = out / (f"synth_{int(round(s / 1e3)):03d}kPa" + ("" if h is None else f"_h{_mm(h)}mm") + ".csv")
         write_measured(path, Curve(curve.eps_a, q, v), s, q_sigma, noise.eps_v,
                        "ctt synth: hidden-effect test data (the truth is stored apart; ctt diagnose never reads it)",
