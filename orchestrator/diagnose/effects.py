@@ -21,11 +21,12 @@ import numpy as np
 
 from orchestrator.core.errors import SpecError
 from orchestrator.engines import ENGINE_NAMES, Engine, engine
+from orchestrator.plan.contact import stated
 from orchestrator.spec.loading import parse_spec, spec_to_dict
 from orchestrator.spec.model import Spec, WallContact
 from orchestrator.diagnose import transforms
 from orchestrator.diagnose.observation import Curve
-from orchestrator.diagnose.parameters import Parameter, SpecDict, get_path, set_path, stated
+from orchestrator.diagnose.parameters import Parameter, SpecDict, get_path, set_path
 
 PLATEN_KEY = "platen_friction"
 

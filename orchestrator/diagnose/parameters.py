@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 from typing import Any, Callable, Optional
 
 from orchestrator.engines import engine
+from orchestrator.plan.contact import stated
 from orchestrator.spec.model import Spec
 
 SpecDict = dict[str, Any]
@@ -73,13 +74,6 @@ class Parameter:
         """The standard error of the value at internal coordinate ``x`` whose variance there is ``var``."""
         sx = math.sqrt(max(var, 0.0))
         return self.from_x(x) * sx if self.log else (self.hi - self.lo) * sx
-
-
-def stated(value: Optional[float], key: str) -> float:
-    """A spec value that the contact law requires (the spec model refuses a spec without it)."""
-    if value is None:
-        raise ValueError(f"{key}: no value, but the contact law needs one")
-    return float(value)
 
 
 def _set_stiffness(data: SpecDict, value: float, base: Spec) -> SpecDict:
