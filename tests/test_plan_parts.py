@@ -67,7 +67,8 @@ def test_servo_caps_the_lame_loop_gain_and_a_gravity_column_holds_the_grains():
     g = grains(gravity)
     geo = geometry(gravity, g)
     reach = math.pi * (geo.radius0 - g.d_max / 2) ** 2
-    assert geo.gravity and geo.column_height == pytest.approx(g.solid_volume / (GRAVITY_LOOSE_FRACTION * reach) + g.d_max)
+    assert geo.gravity
+    assert geo.column_height == pytest.approx(g.solid_volume / (GRAVITY_LOOSE_FRACTION * reach) + g.d_max)
     assert geo.box[-1] > geo.column_height and geo.platen_half < geo.box[1]
 
 

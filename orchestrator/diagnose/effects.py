@@ -83,7 +83,7 @@ class Effect:
         return out
 
     def engines_for(self, spec: Spec) -> list[str]:
-        """The engines whose adapter can run this base spec with the effect on (the spec's engine aside)."""
+        """The engines whose adapter can run this base spec with the effect on at every trial value."""
         try:
             variants = self.variants(spec)
         except SpecError:

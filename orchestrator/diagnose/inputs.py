@@ -172,7 +172,8 @@ def base_space(params: Sequence[tuple[Parameter, float]]) -> BaseSpace:
     names = [p.name for p, _ in params]
     return BaseSpace(names, np.array([p.to_x(v) for p, v in params]),
                      np.array([p.x_bounds[0] for p, _ in params]), np.array([p.x_bounds[1] for p, _ in params]),
-                     np.array([FD_STEP_LOG.get(n, 0.5) for n in names]), np.array([TRUST_LOG.get(n, 0.5) for n in names]))
+                     np.array([FD_STEP_LOG.get(n, 0.5) for n in names]),
+                     np.array([TRUST_LOG.get(n, 0.5) for n in names]))
 
 
 def prepare(base: Spec, measured_paths: Sequence[str | Path], options: Options) -> Inputs:

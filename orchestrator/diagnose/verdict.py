@@ -136,7 +136,8 @@ def final_model(inputs: Inputs, baseline: Baseline, calibration: Calibration, ra
 
 def judge(inputs: Inputs, decisions: Decisions, final: Final, ranking: Ranking) -> Verdict:
     """What the diagnosis says, from the decisions and the final model's χ²."""
-    options, evidence, accepted, indistinct = inputs.options, decisions.evidence, decisions.accepted, decisions.indistinct
+    options, evidence = inputs.options, decisions.evidence
+    accepted, indistinct = decisions.accepted, decisions.indistinct
     n_eff = evidence.noise.n_eff_total
     limit = options.fit_limit if options.fit_limit is not None else fit_limit(n_eff)
     chi2_base_per = evidence.base_fit.chi2 / n_eff
