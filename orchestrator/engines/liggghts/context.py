@@ -14,6 +14,7 @@ from typing import Any, Optional
 
 import numpy as np
 
+from orchestrator.control import schedule
 from orchestrator.control.membrane import pressure_coefficient
 from orchestrator.core.templating import num
 from orchestrator.engines import contract
@@ -139,12 +140,11 @@ def _contact_types(spec_dict: dict[str, Any], plan: Plan, membrane: Optional[Mem
 
 def _growth(plan: Plan) -> dict[str, Any]:
     """Radius growth in chunks: per size class the initial diameter and the growth to full size."""
-    chunks = max(1, min(GROWTH_CHUNKS, plan.growth_steps // plan.control_interval))
-    chunk_steps = plan.growth_steps // chunks
     # the chunks' rounding remainder is settled at full size, so that the isotropic stage starts on
     # the control grid: fix ave/time and ave/atom count Nfreq in absolute steps, and off the grid the
     # servo would read averages up to one interval old
-    settle_run_steps = plan.settle_steps + plan.growth_steps - chunks * chunk_steps
+    chunks, chunk_steps, remainder = schedule.liggghts_growth(plan.growth_steps, plan.control_interval, GROWTH_CHUNKS)
+    settle_run_steps = plan.settle_steps + remainder
     sizes = [{"type_id": t.type_id, "diameter": t.diameter, "initial_diameter": t.diameter * plan.initial_scale,
               "growth": t.diameter * (1 - plan.initial_scale)} for t in plan.sizes]
     return {"growth_chunks": chunks, "growth_chunk_steps": chunk_steps, "settle_run_steps": settle_run_steps,
@@ -155,7 +155,7 @@ def _servos(plan: Plan) -> dict[str, Any]:
     """The wall and platen control expressions (evaluated by LIGGGHTS at run time, from the averaged
     stresses; gains, targets and caps formatted in) and the sampling of the lateral force."""
     sigma3, gain, cap = num(plan.sigma3), num(plan.platen_gain), plan.max_wall_speed
-    sample_every = SAMPLE_EVERY if plan.control_interval % SAMPLE_EVERY == 0 else 1
+    sample_every = schedule.sample_period(plan.control_interval, SAMPLE_EVERY)
     return {
         # the Lamé wall's radius step per control interval (orchestrator/plan/lame.py)
         "lame_increment": clamp(f"{num(plan.lame_step)}*(v_perr+{num(plan.lame_integral)}*v_perr_int)",
