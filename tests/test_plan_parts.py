@@ -9,7 +9,7 @@ import pytest
 
 from orchestrator.plan.build import make_plan
 from orchestrator.plan.contact import contact_law, pair_tables
-from orchestrator.plan.control import servo
+from orchestrator.plan.gains import servo
 from orchestrator.plan.geometry import GRAVITY_LOOSE_FRACTION, geometry
 from orchestrator.plan.sizes import grains
 from orchestrator.plan.timing import schedule, shear_rate, time_step

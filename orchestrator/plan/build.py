@@ -18,7 +18,7 @@ from dataclasses import asdict, dataclass, field
 from typing import Any
 
 from orchestrator.plan.contact import contact_law, pair_tables
-from orchestrator.plan.control import LAME_INTEGRAL_INTERVALS, LAME_MAX_LOOP_GAIN, servo
+from orchestrator.plan.gains import LAME_INTEGRAL_INTERVALS, LAME_MAX_LOOP_GAIN, servo
 from orchestrator.plan.geometry import geometry
 from orchestrator.plan.sizes import SizeType, grains, size_classes
 from orchestrator.plan.timing import schedule, shear_rate, time_step
