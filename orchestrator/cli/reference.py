@@ -7,33 +7,22 @@
 The parser is built, never run. Every subcommand gets its help line, its usage and a table of its
 arguments: the option strings, the value it takes (from the type converter of
 :mod:`orchestrator.cli.types`, the choices or the metavar), how many, the default and the help
-text (:data:`FALLBACK_HELP` for the few arguments the parser gives none). ``tests/test_docs_generated.py`` checks that the committed page equals :func:`render`.
+text. ``tests/test_docs_generated.py`` checks that the committed page equals :func:`render`.
 """
 
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 from typing import Any, Callable, Optional
 
 from orchestrator.cli.main import build_parser
+from orchestrator.core.generated import page_main
 
 PAGE = Path(__file__).resolve().parents[2] / "docs" / "cli.md"
 COMMAND = "python -m orchestrator.cli.reference --write"
 USAGE_WIDTH = 100  # fixed, so that the page does not depend on the terminal
 #: the description of an argument that has no help text in the parser: (command or "*", dest) -> text
-FALLBACK_HELP = {
-    ("validate", "spec"): "spec files, or folders whose spec and series files are all checked",
-    ("*", "spec"): "the spec file (YAML)",
-    ("summarize", "run_dir"): "a run directory",
-    ("*", "out"): "the output folder (made if missing)",
-    ("*", "runs_dir"): "the folder that holds the run directories",
-    ("*", "quiet"): "no progress bar (CI)",
-    ("*", "workers"): "parallel solver runs (default: number of cores)",
-    ("*", "dask"): "submit the runs to this Dask scheduler",
-    ("diagnose", "bic_threshold"): "the ΔBIC an effect must beat, before the DEM-noise margin is added",
-}
 
 
 def _number(value: Any) -> str:
@@ -91,9 +80,7 @@ def _name(action: argparse.Action) -> str:
 
 
 def _help(command: str, action: argparse.Action) -> str:
-    if action.help:
-        return action.help.replace("%%", "%")
-    return FALLBACK_HELP.get((command, action.dest)) or FALLBACK_HELP.get(("*", action.dest), "")
+    return (action.help or "").replace("%%", "%")
 
 
 def _cell(text: str) -> str:
@@ -145,22 +132,7 @@ def render() -> str:
 
 
 def main(argv: Optional[list[str]] = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m orchestrator.cli.reference", description=__doc__.split("\n")[0])
-    group = parser.add_mutually_exclusive_group()
-    group.add_argument("--write", action="store_true", help="write docs/cli.md")
-    group.add_argument("--check", action="store_true", help="exit 1 if the committed page differs")
-    args = parser.parse_args(argv)
-    page = render()
-    if args.write:
-        PAGE.write_text(page, encoding="utf-8")
-        print(f"wrote {PAGE}")
-    elif args.check:
-        if not PAGE.is_file() or PAGE.read_text(encoding="utf-8") != page:
-            print(f"{PAGE} is stale: run {COMMAND}", file=sys.stderr)
-            return 1
-    else:
-        sys.stdout.write(page)
-    return 0
+    return page_main("python -m orchestrator.cli.reference", __doc__.split("\n")[0], PAGE, render, COMMAND, argv)
 
 
 if __name__ == "__main__":

@@ -13,9 +13,7 @@ checks that the committed page equals :func:`render` and that every field has a 
 
 from __future__ import annotations
 
-import argparse
 import inspect
-import sys
 import typing
 from dataclasses import dataclass
 from pathlib import Path
@@ -25,6 +23,7 @@ from pydantic import BaseModel
 from pydantic.fields import FieldInfo
 
 from orchestrator.spec.model import Spec
+from orchestrator.core.generated import page_main
 
 PAGE = Path(__file__).resolve().parents[2] / "docs" / "spec-reference.md"
 COMMAND = "python -m orchestrator.spec.reference --write"
@@ -249,22 +248,7 @@ def render() -> str:
 
 
 def main(argv: Optional[list[str]] = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m orchestrator.spec.reference", description=__doc__.split("\n")[0])
-    group = parser.add_mutually_exclusive_group()
-    group.add_argument("--write", action="store_true", help=f"write {PAGE.relative_to(PAGE.parents[1])}")
-    group.add_argument("--check", action="store_true", help="exit 1 if the committed page differs")
-    args = parser.parse_args(argv)
-    page = render()
-    if args.write:
-        PAGE.write_text(page, encoding="utf-8")
-        print(f"wrote {PAGE}")
-    elif args.check:
-        if not PAGE.is_file() or PAGE.read_text(encoding="utf-8") != page:
-            print(f"{PAGE} is stale: run {COMMAND}", file=sys.stderr)
-            return 1
-    else:
-        sys.stdout.write(page)
-    return 0
+    return page_main("python -m orchestrator.spec.reference", __doc__.split("\n")[0], PAGE, render, COMMAND, argv)
 
 
 if __name__ == "__main__":
