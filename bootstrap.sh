@@ -1,7 +1,7 @@
 #!/bin/sh
 # One-command set-up on Debian 12 (bookworm), as root or as a user with sudo:
 #   sh bootstrap.sh demo            install everything, then run the demo (configs/demo.yaml)
-#   sh bootstrap.sh test [ARGS...]  install everything plus the test tools, then python -m pytest -q ARGS
+#   sh bootstrap.sh test [ARGS...]  install everything plus the test tools, then python -m pytest -q -n auto ARGS
 #   sh bootstrap.sh setup           install only (what the demo needs)
 #   sh bootstrap.sh setup-test      install only (that plus the test tools)
 # It installs the DEM solvers LIGGGHTS and YADE and Debian's python3 with apt-get (only the
@@ -167,8 +167,11 @@ case $cmd in
             case $a in *[!A-Za-z0-9_./=:,+-]*|"") a="'$a'" ;; esac
             shown="$shown $a"
         done
-        say "run: .venv/bin/python -m pytest -q$shown"
-        run_step "$VENV/bin/python" -m pytest -q "$@" ;;
+        # one pytest worker per core (pytest-xdist); a test file stays on one worker, so its
+        # module fixtures run once; CTT_TEST_WORKERS=0 runs the suite in this process
+        workers=${CTT_TEST_WORKERS:-auto}
+        say "run: .venv/bin/python -m pytest -q -n $workers --dist loadfile$shown"
+        run_step "$VENV/bin/python" -m pytest -q -n "$workers" --dist loadfile "$@" ;;
     -h|--help|help) usage ;;
     *) usage >&2; exit 2 ;;
 esac

@@ -52,6 +52,7 @@ from orchestrator.core.jsondata import json_safe
 from orchestrator.engines.contract import CONTACTS_DUMP, ISOTROPIC_DUMP
 from orchestrator.parse.dumps import read_dump, snapshot_steps
 from orchestrator.parse.table import parse_run, read_contacts, read_particles
+from orchestrator.run.rundir import RESULTS
 
 try:  # optional: a k-d tree makes the Monte Carlo porosity several times faster
     from scipy.spatial import cKDTree
@@ -394,7 +395,7 @@ def grain_analysis(run_dir: Union[str, Path], *, n_points: int = N_POINTS, rng: 
     LIGGGHTS deck), that step gets the porosity only.
     """
     run_dir = Path(run_dir)
-    results = run_dir / "results.csv"
+    results = run_dir / RESULTS
     table = pd.read_csv(results) if results.exists() else parse_run(run_dir)
     particles = read_particles(run_dir)
     shear = table[table["stage"] == "shear"]

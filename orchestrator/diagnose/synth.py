@@ -45,6 +45,7 @@ from orchestrator.diagnose.noise import correlated_noise
 from orchestrator.diagnose.observation import Curve, mean_curve
 from orchestrator.diagnose.parameters import set_path
 from orchestrator.diagnose.runs import read_curve
+from orchestrator.run.rundir import RunDir
 
 DEFAULT_NOISE = "q=1%,eps_v=1e-4,corr=0.01"
 DEFAULT_SCALE = 1.26  # the truth's sample size factor: twice the grains at the same porosity
@@ -246,7 +247,7 @@ def synth(base: Spec, effects: dict[str, float], sigma3: Sequence[float], out: P
                        "ctt synth: hidden-effect test data (the truth is stored apart; ctt diagnose never reads it)",
                        height=h, specimens=specimens)
         files.append(str(path))
-        plan = json.loads((run_dir / "plan.json").read_text())
+        plan = RunDir(run_dir).plan()
         counts.append(plan.get("n_particles"))
     truth = {"note": "the truth behind the synthetic measured files; ctt diagnose never reads this file",
              "effects": effects, "seed": seed, "scale": scale, "particle_counts": counts, "sigma3": list(sigma3),

@@ -30,7 +30,6 @@ stand-in) and :class:`.points.Points`.
 
 from __future__ import annotations
 
-import json
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -52,6 +51,7 @@ from orchestrator.diagnose.refit import refit
 from orchestrator.diagnose.runs import Evaluator, Prediction, Theta
 from orchestrator.diagnose.verdict import Final, Verdict, final_model, judge
 from orchestrator.spec.model import Spec
+from orchestrator.run.rundir import RunDir
 
 TIMEOUT_FACTOR = 20.0  # later runs may take this many times the slowest run of the first batch
 MIN_TIMEOUT = 60.0
@@ -155,8 +155,7 @@ def _slowest(predictions: Sequence[Prediction]) -> float:
         for dirs in p.run_dirs:
             for d in dirs:
                 try:
-                    status = json.loads((Path(d) / "status.json").read_text())
-                    times.append(float(status.get("solver_seconds") or 0.0))
-                except (OSError, ValueError):
+                    times.append(float(RunDir(Path(d)).read_status().get("solver_seconds") or 0.0))
+                except (TypeError, ValueError):
                     pass
     return max(times)

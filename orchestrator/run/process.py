@@ -21,6 +21,7 @@ from typing import Callable, Iterator, Optional
 from orchestrator.core.errors import SolverFailed
 from orchestrator.engines.base import SolverCommand
 from orchestrator.run.rundir import RunDir
+from orchestrator.engines import contract
 
 _ERROR = re.compile(r"^ERROR.*$", re.MULTILINE)
 
@@ -194,7 +195,7 @@ def describe_failure(exc: BaseException) -> str:
 def execute(run: RunDir, command: SolverCommand, timeout: float,
             on_poll: Optional[Callable[[], None]] = None, poll_seconds: float = 0.5) -> float:
     """Run the solver in ``run.path``; return its wall time. Raise SolverFailed on any failure."""
-    stdout_path, stderr_path = run.path / "stdout.txt", run.path / "stderr.txt"
+    stdout_path, stderr_path = run.path / contract.STDOUT, run.path / contract.STDERR
     pending = _stop_requested()
     if pending is not None:
         run.write_status(state="failed", reason=pending)

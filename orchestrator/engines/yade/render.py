@@ -256,7 +256,7 @@ def render(spec_dict: dict[str, Any], plan: Plan, packing: PreparedPacking, spec
         SCRIPT: DRIVER.read_text(),
         **package_copies(),
         PARAMS: json.dumps(params(spec_dict, plan, packing, spec_hash, membrane), indent=1) + "\n",
-        "plan.json": json.dumps(plan.to_dict(), indent=2) + "\n",
+        contract.PLAN_JSON: json.dumps(plan.to_dict(), indent=2) + "\n",
     }
     if membrane is not None:
         files[MEMBRANE_JSON] = json.dumps(membrane.to_json()) + "\n"
