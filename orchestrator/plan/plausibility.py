@@ -9,10 +9,15 @@ are in docs/security.md.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 from orchestrator.core.errors import SpecError, shown
+from orchestrator.plan.contact import stated
 from orchestrator.plan.packing import particle_count
 from orchestrator.spec.model import MAX_PARTICLES, Spec
+
+if TYPE_CHECKING:
+    from orchestrator.plan.build import Plan
 
 #: largest contact overlap at σ3 (as a fraction of the grain diameter) under which the linear and
 #: Hertz laws still describe grains in contact rather than grains pushed into one another
@@ -35,9 +40,9 @@ def contact_overlap_fraction(spec: Spec) -> float:
     c, d = spec.contact, max(row.diameter for row in spec.particles.psd)
     force = spec.stages.isotropic.sigma3 * d**2
     if c.law == "linear":
-        return force / float(c.kn) / d  # type: ignore[arg-type]
+        return force / stated(c.kn, "contact.kn") / d
     # Hertz: F = 4/3 E* sqrt(R*) δ^1.5, equal spheres: E* = E / (2 (1 - ν²)), R* = d / 4
-    e_star = float(c.youngs_modulus) / (2 * (1 - float(c.poisson_ratio) ** 2))  # type: ignore[arg-type]
+    e_star = stated(c.youngs_modulus, "contact.youngs_modulus") / (2 * (1 - stated(c.poisson_ratio, "contact.poisson_ratio") ** 2))
     delta = (3 * force / (4 * e_star * math.sqrt(d / 4))) ** (2 / 3)
     return delta / d
 
@@ -64,20 +69,20 @@ def check_spec(spec: Spec, source: str) -> None:
               f"by {100 * overlap:.3g} % of a diameter (at most {100 * MAX_OVERLAP_FRACTION:g} %)")
 
 
-def check_plan(spec: Spec, plan: object, source: str) -> None:
+def check_plan(spec: Spec, plan: "Plan", source: str) -> None:
     """Refuse a plan whose time step or controller cannot work (one SpecError line)."""
-    dt, critical = plan.timestep, plan.critical_timestep  # type: ignore[attr-defined]
+    dt, critical = plan.timestep, plan.critical_timestep
     if spec.numerics.timestep is not None and dt > critical:
         _fail(source, "numerics.timestep", dt, f"at most the critical time step {critical:.4g} s of this contact "
               "law and the lightest grain (above it the integration is unstable)")
-    control = plan.control_interval  # type: ignore[attr-defined]
-    shear_time = spec.stages.shear.target_axial_strain / plan.strain_rate  # type: ignore[attr-defined]
+    control = plan.control_interval
+    shear_time = spec.stages.shear.target_axial_strain / plan.strain_rate
     if control * dt > shear_time / MIN_CONTROL_UPDATES:
         b = spec.boundary if spec.boundary.type == "lame_wall" else spec.boundary.isotropic_wall
         _fail(source, "boundary.control_time", b.control_time if b.control_time is not None else control * dt,
               f"at most a {MIN_CONTROL_UPDATES}th of the shear stage ({shear_time / MIN_CONTROL_UPDATES:.4g} s): "
               "the wall and platen controllers must act during shear")
-    shear_steps = plan.shear_steps  # type: ignore[attr-defined]
+    shear_steps = plan.shear_steps
     if shear_steps > MAX_STAGE_STEPS:
         _fail(source, "stages.shear", f"{shear_steps:.3g} time steps",
               f"at most {MAX_STAGE_STEPS:.3g} steps (a faster rate: a larger inertia_number or strain_rate)")
