@@ -327,7 +327,10 @@ class MembraneBoundary(object):
         # the triangles of the centres moved inward by d/2, so the grains feel sigma3 itself
         half = 0.5 * P["membrane"]["diameter"]
         centres = self.positions()
-        self.inner_radius = sum(membrane.axial_radius(c) for c in centres) / len(centres) - half
+        # the mean over the free spheres, as the LIGGGHTS deck's (c_mrho over m_free): the end
+        # rows stay at the radius they were installed at
+        free = [c for c, end in zip(centres, P["membrane"]["end"]) if not end]
+        self.inner_radius = sum(membrane.axial_radius(c) for c in free) / len(free) - half
         nodal = membrane.nodal_pressure_forces(membrane.inner_points(centres, half), self.triangles, SIGMA3)
         radial = membrane.radial_components(nodal, centres)
         self.pressure_force_free = sum(f for f, end in zip(radial, P["membrane"]["end"]) if not end)
