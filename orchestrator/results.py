@@ -21,6 +21,7 @@ import pandas as pd
 from orchestrator.analysis import curves as analysis
 from orchestrator.core.errors import CttError, ParseError, shown
 from orchestrator.engines.contract import DONE
+from orchestrator.parse.outputs import run_engine
 from orchestrator.parse.table import parse_run
 from orchestrator.report import plots
 from orchestrator.run.rundir import MEMBRANE_CSV, MEMBRANE_PROFILE_CSV, PLOT, RESULTS, SPEC, SUMMARY, RunDir
@@ -53,7 +54,8 @@ def parse_outputs(run: RunDir) -> Outputs:
     from orchestrator.parse.membrane import has_membrane, membrane_profiles, membrane_table
 
     try:
-        table = parse_run(run.path)
+        engine = run_engine(run.path)  # read once, for every parser below
+        table = parse_run(run.path, engine)
         if analysis.shear_rows(table).empty:
             raise _no_shear(run)
     except CttError:
@@ -62,7 +64,7 @@ def parse_outputs(run: RunDir) -> Outputs:
         raise _damaged(run, exc) from None
     if not has_membrane(run.path):
         return Outputs(table)
-    return Outputs(table, membrane_table(run.path, table), membrane_profiles(run.path, table))
+    return Outputs(table, membrane_table(run.path, table, engine), membrane_profiles(run.path, table))
 
 
 def summarize_run(run: RunDir, outputs: Outputs, stdout: Optional[str] = None) -> dict[str, Any]:

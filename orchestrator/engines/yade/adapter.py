@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
+from orchestrator.core.errors import CttError
 from orchestrator.engines import contract
 from orchestrator.engines.base import Engine, Refusal, SolverCommand
 from orchestrator.engines.yade import render
@@ -34,8 +35,6 @@ class Yade(Engine):
     def command(self, np: int = 1) -> SolverCommand:
         """`yade -n -x script` (no GUI, exit when the script ends); YADE runs one process."""
         if np > 1:
-            from orchestrator.core.errors import CttError
-
             raise CttError("--np > 1 is for LIGGGHTS (MPI); YADE runs one process")
         return SolverCommand(self.name, [self.find(), "-n", "-x", self.input_file], (contract.TABLE_SHEAR,))
 
