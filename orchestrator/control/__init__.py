@@ -12,10 +12,12 @@ driver imports with the run directory on sys.path); ctt imports them as ``orches
 - :mod:`.schedule`: the phases of a run in steps (growth, settle, approach, isotropic and shear
   chunks, the platen velocity of each shear phase);
 - :mod:`.membrane`: the membrane's cell-pressure load (the approximation LIGGGHTS applies and the
-  parser measures) and its "settled" criterion.
+  parser measures) and its "settled" criterion;
+- :mod:`.cell`: the periodic cell's stress servo (PI with anti-windup, strain rates of its
+  sides), its isotropic stop test and the axial rate of shear.
 """
 
 #: the modules the YADE driver needs, copied into its run directory
-MODULES = ("servo", "lame", "stop", "unbalance", "schedule", "membrane")
+MODULES = ("servo", "lame", "stop", "unbalance", "schedule", "membrane", "cell")
 #: their file names in a YADE run directory
 RUN_DIR_PREFIX = "ctt_control_"

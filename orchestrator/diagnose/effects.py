@@ -203,7 +203,7 @@ LIBRARY: dict[str, Effect] = {e.name: e for e in [
         Parameter("membrane_em_tm", "transform:membrane", 0.0, 2000.0, unit="N/m",
                   description="membrane modulus × thickness E_m t_m"),
         probe=600.0, kind="transform",
-        transform=lambda c, v, spec: transforms.membrane_restraint(c, v, spec.sample.diameter)),
+        transform=lambda c, v, spec: transforms.membrane_restraint(c, v, spec.sample.lateral_size)),
     Effect(
         "apparatus_compliance", "apparatus compliance",
         "Deformation of the loading train counted as sample strain: εa_measured = εa + c (q - q0) "

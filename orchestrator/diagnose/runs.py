@@ -149,7 +149,8 @@ class Evaluator:
         if test.height is not None:
             data = set_path(data, "sample.height", float(test.height))
         if test.diameter is not None:
-            data = set_path(data, "sample.diameter", float(test.diameter))
+            lateral = "sample.width" if self.base.boundary.type == "periodic" else "sample.diameter"
+            data = set_path(data, lateral, float(test.diameter))
         data["seed"] = int(seed)
         data.pop("name", None)
         data["name"] = f"{self.prefix}-{self.base.name[:24]}-{_digest(data)}"
@@ -228,7 +229,7 @@ class Evaluator:
 def scaled_tests(base: Spec, tests: Sequence[Condition], scale: float) -> list[Condition]:
     """The tests with the sample's height and diameter (stated, or the base spec's) times ``scale``."""
     return [Condition(t.sigma3, float(f"{(t.height or base.sample.height) * scale:.9g}"),
-                      float(f"{(t.diameter or base.sample.diameter) * scale:.9g}")) for t in tests]
+                      float(f"{(t.diameter or base.sample.lateral_size) * scale:.9g}")) for t in tests]
 
 
 def check_runnable(evaluator: Evaluator, theta: Theta) -> None:

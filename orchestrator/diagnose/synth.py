@@ -132,7 +132,8 @@ def truth_specs(base: Spec, effects: dict[str, float], sigma3: Sequence[float], 
     applied), for replicate specimen number ``specimen`` (packing seed ``seed + specimen``)."""
     data = spec_to_dict(base)
     data["seed"] = int(seed) + int(specimen)
-    data = set_path(data, "sample.diameter", base.sample.diameter * scale)
+    lateral = "sample.width" if base.boundary.type == "periodic" else "sample.diameter"
+    data = set_path(data, lateral, base.sample.lateral_size * scale)
     data = set_path(data, "sample.height", base.sample.height * scale)
     for name, value in effects.items():
         effect = LIBRARY[name]

@@ -40,6 +40,13 @@ MEMBRANE_INSTALLED_DUMP = "membrane_installed.dump"
 #: pairs); Σ|F_i|² of the grains' resultant forces (N²); kinetic energy (J)
 RAW_COLUMNS = ["step", "z_top", "z_bottom", "wall_radius", "force_top", "force_bottom", "force_radial",
                "contact_ends", "force_sq_sum", "kinetic_energy"]
+#: columns of table_isotropic.txt and table_shear.txt of a periodic cell, in order: step; the
+#: cell's sides (m; z is the axis); the Love–Weber stress (1/V) Σ f ⊗ l over the contacts (Pa,
+#: compression positive; xx, yy, zz, then the shear components xy, xz, yz); then as RAW_COLUMNS.
+#: ctt's parser reads the cell as the cylinder of the same volume: height lz, wall_radius the
+#: equivalent radius sqrt(lx ly / π), σa = σzz, σr = (σxx + σyy) / 2
+PERIODIC_RAW_COLUMNS = ["step", "lx", "ly", "lz", "sxx", "syy", "szz", "sxy", "sxz", "syz", "contact_ends",
+                        "force_sq_sum", "kinetic_energy"]
 #: columns of table_membrane.txt: the axial force the membrane carries between the platens (N)
 MEMBRANE_TABLE_COLUMNS = ["step", "axial_force", "intact_bonds"]
 #: columns of table_membrane.txt of an engine that measures the grains' forces on the membrane
@@ -94,7 +101,8 @@ def as_data() -> dict[str, Any]:
                   "contact_forces": CONTACT_FORCES_DUMP, "contacts": CONTACTS_DUMP, "particles": PARTICLES_DUMP,
                   "generated": GENERATED_DUMP, "isotropic": ISOTROPIC_DUMP, "membrane": MEMBRANE_DUMP,
                   "membrane_installed": MEMBRANE_INSTALLED_DUMP},
-        "raw_columns": RAW_COLUMNS, "membrane_table_columns": MEMBRANE_TABLE_COLUMNS,
+        "raw_columns": RAW_COLUMNS, "periodic_raw_columns": PERIODIC_RAW_COLUMNS,
+        "membrane_table_columns": MEMBRANE_TABLE_COLUMNS,
         "membrane_measured_columns": MEMBRANE_MEASURED_COLUMNS,
         "state_columns": STATE_COLUMNS, "particle_columns": PARTICLE_COLUMNS,
         "contact_columns": CONTACT_COLUMNS, "force_columns": FORCE_COLUMNS,

@@ -17,6 +17,12 @@ coordination, inertia_number, unbalanced, wall_radius, height, stage.
   force sum and the contact-force dump of the same step (NaN where no dump exists).
 - inertia_number: seed 000 Eq. 2, |dεa/dt| sqrt(m / (σ3 d)).
 - coordination: 2 N_c / N_p (grain-grain contacts).
+
+A periodic cell (plan ``boundary`` 'periodic') writes its sides and its Love–Weber stress tensor
+(contract.PERIODIC_RAW_COLUMNS); it is read as the cylinder of the same volume and height:
+h = lz, R = sqrt(lx ly / π) (the ``wall_radius`` column: the cell's equivalent radius, so that
+V = π R² h = lx ly lz exactly), σa = σzz, σr = (σxx + σyy) / 2; εr = (R0 − R)/R0 is then the
+mean lateral strain of the cell, and εv is exact.
 """
 
 from __future__ import annotations
@@ -40,8 +46,9 @@ RAW_COLUMNS = contract.RAW_COLUMNS
 _SHEAR_START = re.compile(rf"^{contract.STAGE} shear h0 (\S+) R0 (\S+)", re.MULTILINE)
 
 
-def read_raw_table(path: Path) -> pd.DataFrame:
-    """A raw table (contract.RAW_COLUMNS): a header line, then numbers; the last line may be cut."""
+def read_raw_table(path: Path, columns: list[str] = RAW_COLUMNS) -> pd.DataFrame:
+    """A raw table (``columns``: contract.RAW_COLUMNS, or PERIODIC_RAW_COLUMNS of a periodic cell):
+    a header line, then numbers; the last line may be cut."""
     if not path.exists():
         raise ParseError(f"{path}: table missing")
     lines = path.read_text().splitlines()
@@ -50,14 +57,14 @@ def read_raw_table(path: Path) -> pd.DataFrame:
         if line.startswith("#"):
             continue
         parts = line.split()
-        if len(parts) != len(RAW_COLUMNS):
+        if len(parts) != len(columns):
             warnings.warn(f"{path}: dropping incomplete line {line[:60]!r}", TruncatedDumpWarning, stacklevel=2)
             continue
         try:
             rows.append([float(v) for v in parts])
         except ValueError:
             raise ParseError(f"{path}: not a number in line {line[:60]!r}") from None
-    frame = pd.DataFrame(rows, columns=RAW_COLUMNS)
+    frame = pd.DataFrame(rows, columns=columns)
     check_steps_increase(frame["step"].to_numpy(), path)
     # the row at the start of a stage may be written twice (reference row + periodic output)
     return frame.drop_duplicates("step", keep="first").reset_index(drop=True)
@@ -73,6 +80,27 @@ def check_steps_increase(steps: np.ndarray, path: Path) -> None:
         i = int(back[0])
         raise ParseError(f"{path}: step {steps[i + 1]:.0f} follows step {steps[i]:.0f} (data row {i + 2}): the "
                          "steps go back, so two solvers wrote this table at once or it is corrupt")
+
+
+def periodic_as_raw(cell: pd.DataFrame) -> pd.DataFrame:
+    """A periodic cell's raw table (contract.PERIODIC_RAW_COLUMNS) as the raw columns of the
+    cylinder of the same volume and height (the module docstring says how)."""
+    radius = np.sqrt(cell["lx"] * cell["ly"] / math.pi)
+    section = math.pi * radius**2
+    return pd.DataFrame({
+        "step": cell["step"], "z_top": cell["lz"], "z_bottom": 0.0, "wall_radius": radius,
+        "force_top": cell["szz"] * section, "force_bottom": cell["szz"] * section,
+        "force_radial": 0.5 * (cell["sxx"] + cell["syy"]) * 2 * math.pi * radius * cell["lz"],
+        "contact_ends": cell["contact_ends"], "force_sq_sum": cell["force_sq_sum"],
+        "kinetic_energy": cell["kinetic_energy"],
+    })[RAW_COLUMNS]
+
+
+def read_stage_table(path: Path, periodic: bool) -> pd.DataFrame:
+    """One stage's raw table in contract.RAW_COLUMNS (a periodic cell's converted)."""
+    if periodic:
+        return periodic_as_raw(read_raw_table(path, contract.PERIODIC_RAW_COLUMNS))
+    return read_raw_table(path)
 
 
 def shear_reference(run_dir: Path) -> tuple[float, float]:
@@ -171,7 +199,8 @@ def parse_run(run_dir: Path, engine: EngineLike = None) -> pd.DataFrame:
     plan = read_plan(run_dir)
     engine = resolve(run_dir, engine)
     h0, r0 = shear_reference(run_dir)
-    shear = read_raw_table(run_dir / contract.TABLE_SHEAR)
+    periodic = plan.get("boundary") == "periodic"
+    shear = read_stage_table(run_dir / contract.TABLE_SHEAR, periodic)
     if has_membrane(run_dir) and len(shear):
         # the sample volume comes from the triangulated membrane: its equal-volume radius
         shear["wall_radius"] = equal_volume_radii(run_dir, shear)
@@ -188,7 +217,7 @@ def parse_run(run_dir: Path, engine: EngineLike = None) -> pd.DataFrame:
     frames = []
     iso_path = run_dir / contract.TABLE_ISOTROPIC
     if iso_path.exists():
-        iso = read_raw_table(iso_path)
+        iso = read_stage_table(iso_path, periodic)
         if len(iso):
             frames.append(canonical_table(iso, "isotropic", **common))
     if len(shear):
@@ -197,6 +226,21 @@ def parse_run(run_dir: Path, engine: EngineLike = None) -> pd.DataFrame:
     if not frames:
         raise ParseError(f"{run_dir}: no table rows")
     return pd.concat(frames, ignore_index=True)
+
+
+def cell_sides(run_dir: Path, steps: np.ndarray) -> np.ndarray:
+    """A periodic cell's sides (lx, ly, lz) at each of ``steps``, from its shear table (ParseError
+    if a step has no row)."""
+    cell = read_raw_table(Path(run_dir) / contract.TABLE_SHEAR, contract.PERIODIC_RAW_COLUMNS).set_index("step")
+    sides = cell[["lx", "ly", "lz"]].reindex(steps.astype(float)).to_numpy()
+    if np.isnan(sides).any():
+        raise ParseError(f"{run_dir}: a contact snapshot's step has no row in {contract.TABLE_SHEAR}")
+    return sides
+
+
+def minimum_image(branch: np.ndarray, sides: np.ndarray) -> np.ndarray:
+    """Branch vectors across a periodic cell as the shortest images (sides per row or one row)."""
+    return branch - sides * np.round(branch / sides)
 
 
 #: the particles frame calls the angular velocities wx, wy, wz (contract: omegax, omegay, omegaz)
@@ -216,10 +260,14 @@ def read_contacts(run_dir: Path, engine: EngineLike = None) -> pd.DataFrame:
     run_dir = Path(run_dir)
     frame = read_engine_dump(run_dir / contract.CONTACTS_DUMP, resolve(run_dir, engine), contract.CONTACT_COLUMNS)
     plan_path = run_dir / contract.PLAN_JSON
+    periodic = False
     if plan_path.exists():
-        n = json.loads(plan_path.read_text())["n_particles"]
+        plan = json.loads(plan_path.read_text())
+        n, periodic = plan["n_particles"], plan.get("boundary") == "periodic"
         frame = frame[(frame["id1"] <= n) & (frame["id2"] <= n)].reset_index(drop=True)
     branch = frame[["x2", "y2", "z2"]].to_numpy() - frame[["x1", "y1", "z1"]].to_numpy()
+    if periodic and len(frame):
+        branch = minimum_image(branch, cell_sides(run_dir, frame["step"].to_numpy()))
     length = np.linalg.norm(branch, axis=1)
     frame["lx"], frame["ly"], frame["lz"] = branch.T
     unit = branch / np.where(length > 0, length, 1.0)[:, None]

@@ -31,6 +31,8 @@ __all__ = ["LAME_MAX_LOOP_GAIN", "Plan", "SizeType", "make_plan", "size_classes"
 class Plan:
     """Derived numbers for one test (SI)."""
 
+    #: the spec's boundary.type: 'lame_wall', 'membrane' or 'periodic'
+    boundary: str
     n_particles: int
     sizes: list[SizeType]
     wall_type: int
@@ -75,6 +77,11 @@ class Plan:
     lame_loop_gain: float  # the loop gain estimate λ·C·M/R at that λ (at most LAME_MAX_LOOP_GAIN)
     # platen servo
     platen_gain: float
+    # periodic cell servo (orchestrator/control/cell.py; zeros without a periodic cell): the strain
+    # rate of a side (extension positive) is cell_gain (e + cell_integral S), limited to cell_max_rate
+    cell_gain: float
+    cell_integral: float
+    cell_max_rate: float
     # generation
     initial_scale: float
     growth_steps: int
@@ -108,11 +115,11 @@ def make_plan(spec: Spec, classes: list[tuple[float, int]] | None = None) -> Pla
     tables = pair_tables(spec, g, law)
     geo = geometry(spec, g)
     strain_rate, inertia = shear_rate(spec, g)
-    ctl = servo(spec, g, law.stiffness_ref, law.critical_timestep, dt, geo.radius0)
+    ctl = servo(spec, g, law.stiffness_ref, law.critical_timestep, dt, geo.radius0, strain_rate)
     stages = schedule(spec, g, geo, strain_rate, dt, ctl.control_interval, ctl.crossing_time, ctl.max_wall_speed)
     control = ctl.control_interval
     return Plan(
-        n_particles=g.n, sizes=g.sizes, wall_type=g.wall_type, n_types=g.wall_type, d_mean=g.d_mean, d_min=g.d_min,
+        boundary=spec.boundary.type, n_particles=g.n, sizes=g.sizes, wall_type=g.wall_type, n_types=g.wall_type, d_mean=g.d_mean, d_min=g.d_min,
         m_mean=g.m_mean, timestep=dt, critical_timestep=law.critical_timestep, stiffness_ref=law.stiffness_ref,
         skin=ctl.skin, neighbor_bin=g.d_max + ctl.skin,
         kn=tables.kn, kt=tables.kt, gamman=tables.gamman, gammat=tables.gammat, friction=tables.friction,
@@ -127,6 +134,7 @@ def make_plan(spec: Spec, classes: list[tuple[float, int]] | None = None) -> Pla
         lame_relaxation=ctl.lame_relaxation,
         lame_loop_gain=ctl.lame_relaxation * ctl.lame_compliance * ctl.modulus / geo.radius0,
         platen_gain=ctl.platen_gain,
+        cell_gain=ctl.cell_gain, cell_integral=ctl.cell_integral, cell_max_rate=ctl.cell_max_rate,
         initial_scale=stages.initial_scale, growth_steps=stages.growth_steps, settle_steps=stages.settle_steps,
         gravity=geo.gravity, approach_steps=stages.approach_steps, approach_clearance=geo.approach_clearance,
         sigma3=spec.stages.isotropic.sigma3, iso_max_chunks=stages.iso_max_chunks,

@@ -9,6 +9,14 @@ Lamé wall (:mod:`.lame`): R += λ C (σr − σ3) per interval, C the wall's ra
 loop gain λ·C·M/R is capped at ``LAME_MAX_LOOP_GAIN`` by lowering λ; an integral term acts over
 ``LAME_INTEGRAL_INTERVALS`` intervals. The wall moves at most ``boundary.max_speed``, and never
 more than half the neighbour-list skin per time step. Platens: gain λ (H/2) / M per control period.
+
+Periodic cell (:mod:`orchestrator.control.cell`): each side's strain rate (extension positive) is
+k_p (e + S / ``CELL_INTEGRAL_INTERVALS``), e = σ − σ3 its mean stress error over the last interval
+and S the sum of the errors (with anti-windup), k_p = λ / (M T_c): an error e asks for the strain
+λ e / M over one interval T_c, a loop gain λ ≤ 1 of the discrete integrator the cell is. The rate
+is capped at ``boundary.max_strain_rate`` (absent: ``CELL_RATE_FACTOR`` times the shear rate and
+at least the rate of inertia number ``CELL_MIN_INERTIA``), and so that no side moves more than
+half the skin per time step.
 """
 
 from __future__ import annotations
@@ -18,7 +26,7 @@ from dataclasses import dataclass, field
 
 from orchestrator.plan.lame import lame_compliance
 from orchestrator.plan.sizes import Grains
-from orchestrator.spec.model import LameWall, Spec
+from orchestrator.spec.model import LameWall, PeriodicCell, Spec
 
 #: Integral time of the wall servo, in control intervals (removes the lag behind dilation).
 LAME_INTEGRAL_INTERVALS = 10
@@ -27,6 +35,12 @@ LAME_INTEGRAL_INTERVALS = 10
 #: and a 6075-grain, D = 24 mm sample's wall locked into a ±max_wall_step limit cycle (gain 4.27;
 #: 3.0 did not settle either; 2.5 and 2.0 settled). A higher estimate lowers the relaxation to this.
 LAME_MAX_LOOP_GAIN = 2.0
+#: Integral time of the cell servo, in control intervals (as the Lamé wall's).
+CELL_INTEGRAL_INTERVALS = 10
+#: The cell servo's default rate cap, as a multiple of the shear strain rate ...
+CELL_RATE_FACTOR = 10.0
+#: ... and at least the strain rate of this inertia number at σ3 (seed 000 Eq. 2).
+CELL_MIN_INERTIA = 1e-3
 #: Default servo control period, in critical time steps (spec: boundary.control_time).
 CONTROL_CRITICAL_STEPS = 10.0
 #: Fewest time steps in one control interval (the YADE sampler reads forces every 5 steps).
@@ -35,9 +49,21 @@ MIN_CONTROL_STEPS = 5
 BULK_DENSITY_FRACTION = 0.6
 
 
-def rigid_wall(spec: Spec) -> LameWall:
-    """The rigid Lamé wall of the isotropic stage (and of shear, unless the membrane replaces it)."""
+def rigid_wall(spec: Spec) -> LameWall | None:
+    """The rigid Lamé wall of the isotropic stage (and of shear, unless the membrane replaces it);
+    None for a periodic cell."""
+    if spec.boundary.type == "periodic":
+        return None
     return spec.boundary if spec.boundary.type == "lame_wall" else spec.boundary.isotropic_wall
+
+
+def boundary_control(spec: Spec) -> LameWall | PeriodicCell:
+    """The boundary whose servos the control settings (relaxation, control_time) belong to."""
+    wall = rigid_wall(spec)
+    if wall is not None:
+        return wall
+    assert isinstance(spec.boundary, PeriodicCell)
+    return spec.boundary
 
 
 @dataclass(frozen=True)
@@ -53,23 +79,42 @@ class Servo:
     lame_compliance: float
     lame_relaxation: float  # λ the wall rule uses: boundary.relaxation, lowered to cap the loop gain
     platen_gain: float
+    cell_gain: float = 0.0  # k_p of the cell servo (1/(Pa s)); 0 without a periodic cell
+    cell_integral: float = 0.0  # weight of the error sum
+    cell_max_rate: float = 0.0  # the cell servo's strain-rate cap (1/s)
     notes: list[str] = field(default_factory=list)
 
 
-def servo(spec: Spec, grains: Grains, stiffness_ref: float, critical: float, dt: float, radius0: float) -> Servo:
-    """The control interval, the Lamé wall's gains and limits and the platen gain."""
-    b, s = rigid_wall(spec), spec.sample
+def servo(spec: Spec, grains: Grains, stiffness_ref: float, critical: float, dt: float, radius0: float,
+          strain_rate: float = 0.0) -> Servo:
+    """The control interval, the Lamé wall's gains and limits and the platen gain, or the cell
+    servo's gain and cap (``strain_rate``: the shear stage's, for the cell's default cap)."""
+    b, s = boundary_control(spec), spec.sample
     notes: list[str] = []
     # servo control: interval from the compression-wave crossing time of the sample
     modulus = stiffness_ref / grains.d_mean
     bulk_density = spec.particles.density * BULK_DENSITY_FRACTION
-    crossing = s.diameter / math.sqrt(modulus / bulk_density)
+    crossing = s.lateral_size / math.sqrt(modulus / bulk_density)
     control_time = b.control_time if b.control_time is not None else CONTROL_CRITICAL_STEPS * critical
     control = max(MIN_CONTROL_STEPS, round(control_time / dt))
     if control * dt > 1.5 * control_time:
         notes.append(f"boundary.control_time {control_time:.3g} s is shorter than {MIN_CONTROL_STEPS} time steps: "
                      f"the servo updates every {control * dt:.3g} s")
     skin = spec.numerics.skin_fraction * grains.d_min
+    if isinstance(b, PeriodicCell):
+        sigma3 = spec.stages.isotropic.sigma3
+        default_cap = max(CELL_RATE_FACTOR * strain_rate,
+                          CELL_MIN_INERTIA * math.sqrt(sigma3 * grains.d_mean / grains.m_mean))
+        cap = b.max_strain_rate if b.max_strain_rate is not None else default_cap
+        longest = max(s.lateral_size, s.height)
+        skin_cap = 0.5 * skin / dt / longest
+        if skin_cap < cap:
+            notes.append(f"cell servo: strain-rate cap {cap:.3g} 1/s lowered to {skin_cap:.3g} 1/s (a side moves at "
+                         "most half the skin per time step)")
+            cap = skin_cap
+        gain = b.relaxation / (modulus * control * dt)
+        return Servo(modulus, crossing, control, skin, cap * longest, 0.0, 0.0, 0.0, 0.0,
+                     gain, 1.0 / CELL_INTEGRAL_INTERVALS, cap, notes)
     max_speed = min(b.max_speed, 0.5 * skin / dt)
     outer = radius0 + b.thickness
     compliance = lame_compliance(radius0, outer, b.youngs_modulus, b.poisson_ratio)
@@ -80,4 +125,5 @@ def servo(spec: Spec, grains: Grains, stiffness_ref: float, critical: float, dt:
         notes.append(f"Lamé loop gain λ·C·M/R ≈ {loop_gain:.2f} (estimate) is above {LAME_MAX_LOOP_GAIN:g}: the wall "
                      f"servo uses relaxation {lame_relaxation:.3g} instead of {b.relaxation:g} (it would oscillate)")
     platen_gain = b.relaxation * (s.height / 2) / modulus / (control * dt)
-    return Servo(modulus, crossing, control, skin, max_speed, outer, compliance, lame_relaxation, platen_gain, notes)
+    return Servo(modulus, crossing, control, skin, max_speed, outer, compliance, lame_relaxation, platen_gain,
+                 notes=notes)

@@ -4,6 +4,11 @@ A gravity deposition starts from a loose column: its height holds the grains' vo
 fraction ``GRAVITY_LOOSE_FRACTION`` in the volume the grain centres can reach (radius R − d_max/2,
 height H − d_max), and at least the sample height. The box leaves room for the lateral wall to
 expand by ``WALL_MAX_EXPANSION`` plus two largest grains; the platens span 98 % of it.
+
+A periodic cell (boundary ``periodic``) is the box itself, [0, width]² × [0, height], with no
+platens and no column. Its ``radius0`` is the radius of the circle of the cell's cross-section
+area, width/√π: the equivalent radius that the tables' ``wall_radius`` column carries for a cell
+(π R² h is then the cell volume exactly) and that the servo gains use as the lateral size.
 """
 
 from __future__ import annotations
@@ -37,7 +42,11 @@ class Geometry:
 
 def geometry(spec: Spec, grains: Grains) -> Geometry:
     s = spec.sample
-    radius0 = s.diameter / 2
+    if spec.boundary.type == "periodic":
+        width = s.lateral_size
+        return Geometry(width / math.sqrt(math.pi), s.height, False, s.height, [0.0, width, 0.0, width, 0.0, s.height],
+                        0.0, 0.0)
+    radius0 = s.lateral_size / 2
     gravity = s.generation.method == "gravity"
     column = s.height
     d_max = grains.d_max

@@ -41,7 +41,7 @@ def particle_count(spec: Spec) -> int:
     p = spec.particles
     if p.count is not None:
         return p.count
-    volume = math.pi / 4 * spec.sample.diameter**2 * spec.sample.height
+    volume = spec.sample.volume()
     return max(1, round((1 - p.porosity) * volume / p.mean_volume()))  # type: ignore[operator]
 
 
@@ -92,6 +92,42 @@ def place_random(radii: np.ndarray, cyl_radius: float, z_low: float, z_high: flo
     return xyz[inverse]
 
 
+def place_random_periodic(radii: np.ndarray, sides: tuple[float, float, float], rng: np.random.Generator,
+                          max_tries: int = 2000) -> np.ndarray:
+    """Random sequential placement of non-overlapping spheres in a periodic cell [0, sides) (largest
+    first): overlaps are tested with the nearest periodic image, over a cell grid that wraps."""
+    order = np.argsort(-radii, kind="stable")
+    side = np.asarray(sides, dtype=float)
+    cells = np.maximum(1, np.floor(side / (2 * float(radii.max())))).astype(int)
+    size = side / cells
+    grid: dict[tuple[int, ...], list[int]] = {}
+    xyz = np.empty((len(radii), 3))
+    placed_r = np.empty(len(radii))
+    for count, idx in enumerate(order):
+        r = radii[idx]
+        if 2 * r >= side.min():
+            raise PackingError(f"a sphere of diameter {2 * r:.4g} m does not fit in the periodic cell")
+        for _ in range(max_tries):
+            p = side * rng.random(3)
+            key = np.floor(p / size).astype(int) % cells
+            neighbours = sorted({j for dx in (-1, 0, 1) for dy in (-1, 0, 1) for dz in (-1, 0, 1)
+                                 for j in grid.get(tuple(int(v) for v in (key + (dx, dy, dz)) % cells), ())})
+            if neighbours:
+                delta = xyz[neighbours] - p
+                delta -= side * np.round(delta / side)
+                if (np.linalg.norm(delta, axis=1) - placed_r[neighbours] - r).min() < 0:
+                    continue
+            xyz[count], placed_r[count] = p, r
+            grid.setdefault(tuple(int(v) for v in key), []).append(count)
+            break
+        else:
+            raise PackingError(f"could not place sphere {count + 1} of {len(radii)} without overlap in the "
+                               "periodic cell: lower the count, raise the porosity or the initial_scale")
+    inverse = np.empty_like(order)
+    inverse[order] = np.arange(len(order))
+    return xyz[inverse]
+
+
 #: the largest overlap of two grains of a packing file, as a fraction of the smaller diameter: the
 #: recorded smoke packing (configs/packings/smoke_packing.csv) reaches 3.4 %; repeated grains 100 %
 MAX_FILE_OVERLAP = 0.10
@@ -113,16 +149,21 @@ def _numbers(path: Path, frame: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(out)
 
 
-def check_overlaps(path: Path, frame: pd.DataFrame) -> None:
-    """PackingError if two grains overlap by more than MAX_FILE_OVERLAP of the smaller diameter."""
+def check_overlaps(path: Path, frame: pd.DataFrame, periodic: tuple[float, float, float] | None = None) -> None:
+    """PackingError if two grains overlap by more than MAX_FILE_OVERLAP of the smaller diameter
+    (``periodic``: the cell's sides, the nearest images counting)."""
     from scipy.spatial import cKDTree
 
     xyz, d = frame[["x", "y", "z"]].to_numpy(), frame["diameter"].to_numpy()
-    pairs = cKDTree(xyz).query_pairs(r=float(d.max()), output_type="ndarray")
+    tree = cKDTree(xyz, boxsize=periodic) if periodic is not None else cKDTree(xyz)
+    pairs = tree.query_pairs(r=float(d.max()), output_type="ndarray")
     if len(pairs) == 0:
         return
     i, j = pairs[:, 0], pairs[:, 1]
-    overlap = (d[i] + d[j]) / 2 - np.linalg.norm(xyz[i] - xyz[j], axis=1)
+    delta = xyz[i] - xyz[j]
+    if periodic is not None:
+        delta -= np.asarray(periodic) * np.round(delta / np.asarray(periodic))
+    overlap = (d[i] + d[j]) / 2 - np.linalg.norm(delta, axis=1)
     fraction = overlap / np.minimum(d[i], d[j])
     worst = int(np.argmax(fraction))
     if fraction[worst] > MAX_FILE_OVERLAP:
@@ -131,9 +172,10 @@ def check_overlaps(path: Path, frame: pd.DataFrame) -> None:
                            f"a diameter; allowed: at most {100 * MAX_FILE_OVERLAP:g} % (repeated or misplaced grains?)")
 
 
-def read_packing_csv(path: Path, cyl_radius: float, height: float) -> pd.DataFrame:
+def read_packing_csv(path: Path, cyl_radius: float, height: float, cell_width: float | None = None) -> pd.DataFrame:
     """Read a packing CSV (x, y, z, diameter in m) and check it: numbers, sizes, grains inside
-    the sample cylinder, no grains overlapping by more than MAX_FILE_OVERLAP."""
+    the sample cylinder (or, with ``cell_width``, centres inside the periodic cell [0, width)² ×
+    [0, height)), no grains overlapping by more than MAX_FILE_OVERLAP."""
     from orchestrator.spec.model import MAX_PARTICLES
 
     path = Path(path)
@@ -167,6 +209,14 @@ def read_packing_csv(path: Path, cyl_radius: float, height: float) -> pd.DataFra
         raise PackingError(f"{path}: line {row + 2}, column diameter: {d.iloc[row]:g} m; allowed: "
                            f"{DIAMETER_RANGE[0]:g} to {DIAMETER_RANGE[1]:g} m")
     r = d / 2
+    if cell_width is not None:
+        inside = [(frame[c] >= 0) & (frame[c] < side) for c, side in (("x", cell_width), ("y", cell_width),
+                                                                       ("z", height))]
+        if not (inside[0] & inside[1] & inside[2]).all():
+            raise PackingError(f"{path}: grain centres lie outside the periodic cell "
+                               f"([0, {cell_width:g}) × [0, {cell_width:g}) × [0, {height:g}) m)")
+        check_overlaps(path, frame, (cell_width, cell_width, height))
+        return frame
     rho = np.hypot(frame["x"], frame["y"])
     tol = 0.5 * r
     if ((rho + r > cyl_radius + tol) | (frame["z"] - r < -tol) | (frame["z"] + r > height + tol)).any():

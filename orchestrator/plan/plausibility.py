@@ -12,6 +12,7 @@ import math
 from typing import TYPE_CHECKING
 
 from orchestrator.core.errors import SpecError, shown
+from orchestrator.plan.gains import boundary_control
 from orchestrator.plan.contact import stated
 from orchestrator.plan.packing import particle_count
 from orchestrator.spec.model import MAX_PARTICLES, Spec
@@ -78,7 +79,7 @@ def check_plan(spec: Spec, plan: "Plan", source: str) -> None:
     control = plan.control_interval
     shear_time = spec.stages.shear.target_axial_strain / plan.strain_rate
     if control * dt > shear_time / MIN_CONTROL_UPDATES:
-        b = spec.boundary if spec.boundary.type == "lame_wall" else spec.boundary.isotropic_wall
+        b = boundary_control(spec)
         _fail(source, "boundary.control_time", b.control_time if b.control_time is not None else control * dt,
               f"at most a {MIN_CONTROL_UPDATES}th of the shear stage ({shear_time / MIN_CONTROL_UPDATES:.4g} s): "
               "the wall and platen controllers must act during shear")

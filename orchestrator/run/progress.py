@@ -20,6 +20,10 @@ from typing import Optional
 from orchestrator.engines import contract
 
 TABLE_COLUMNS = len(contract.RAW_COLUMNS)  # the columns of the raw tables every engine writes
+PERIODIC_COLUMNS = len(contract.PERIODIC_RAW_COLUMNS)  # ... and of a periodic cell's
+#: where the sample height is in a raw row, by its number of columns: z_top - z_bottom, or lz
+HEIGHT = {TABLE_COLUMNS: lambda row: row[1] - row[2],
+          PERIODIC_COLUMNS: lambda row: row[contract.PERIODIC_RAW_COLUMNS.index("lz")]}
 TABLES = {"isotropic": contract.TABLE_ISOTROPIC, "shear": contract.TABLE_SHEAR}
 #: the start of a stage line, as bytes
 _STAGE = contract.STAGE.encode() + b" "
@@ -106,12 +110,16 @@ class ProgressReader:
         try:
             self._scan_stdout()
             table = TABLES.get(self.stage)
-            row = last_numeric_row(self.path / table, TABLE_COLUMNS) if table else None
+            row = None
+            for columns in HEIGHT if table is not None else ():
+                row = last_numeric_row(self.path / str(table), columns)
+                if row is not None:
+                    break
             if row is None:
                 return Progress(self.stage)
             step = int(row[0])
             if self.stage == "shear" and self.h0:
-                return Progress(self.stage, step, (self.h0 - (row[1] - row[2])) / self.h0)
+                return Progress(self.stage, step, (self.h0 - HEIGHT[len(row)](row)) / self.h0)
             return Progress(self.stage, step)
         except Exception:  # progress is a convenience: it must never end a run
             return Progress(self.stage)

@@ -74,7 +74,7 @@ class Particles(Strict):
                                     "sample).", "kg/m³")]
     psd: Annotated[list[SizeClass], Field(min_length=1, max_length=16),
                    doc("Size distribution: one row per size class, distinct diameters, fractions summing to 1. "
-                       "The largest diameter is at most a quarter of sample.diameter.", None)]
+                       "The largest diameter is at most a quarter of sample.diameter (sample.width of a periodic cell).", None)]
     fraction_basis: Annotated[Literal["number", "mass"],
                               doc("What the psd fractions count: the number of grains ('number') or their "
                                   "solid mass ('mass').", None)] = "number"
@@ -83,7 +83,7 @@ class Particles(Strict):
                          "sample.generation.method is 'file'.", DIMENSIONLESS)] = None
     porosity: Annotated[Optional[Fraction01],
                         doc("Porosity n of the generated sample in its initial cylinder (sample.diameter, "
-                            "sample.height); it sets the grain count N = (1 − n) V / v̄, with v̄ the number-mean "
+                            "sample.height) or periodic cell (sample.width² × sample.height); it sets the grain count N = (1 − n) V / v̄, with v̄ the number-mean "
                             "grain volume. The isotropic stage then compresses the sample further. Exactly one "
                             "of count or porosity (neither for method 'file').", DIMENSIONLESS)] = None
 
@@ -247,13 +247,36 @@ class Generation(Strict):
 
 
 class Sample(Strict):
-    """Cylindrical sample geometry (m)."""
+    """The sample's geometry (m): a cylinder (lame_wall, membrane) or a periodic cuboid cell."""
 
-    diameter: Annotated[Length, doc("Diameter D of the cylindrical sample at generation (the lateral wall's "
-                                    "initial radius is D/2); at least 4 of the largest grains.", "m")]
-    height: Annotated[Length, doc("Height H of the sample at generation (the platens' initial gap); at least "
-                                  "4 of the largest grains.", "m")]
+    diameter: Annotated[Optional[Length],
+                        doc("Diameter D of the cylindrical sample at generation (the lateral wall's initial "
+                            "radius is D/2); at least 4 of the largest grains. Required with the cylindrical "
+                            "boundaries (lame_wall, membrane), refused with 'periodic' (which takes width).",
+                            "m")] = None
+    width: Annotated[Optional[Length],
+                     doc("Side of the square cross-section of a periodic cell at generation (boundary "
+                         "'periodic' only, required there); at least 4 of the largest grains.", "m")] = None
+    height: Annotated[Length, doc("Height H of the sample at generation (the platens' initial gap, or the "
+                                  "periodic cell's axial side); at least 4 of the largest grains.", "m")]
     generation: Annotated[Generation, doc("How the loose sample is made and densified.", None)] = Generation()
+
+    @property
+    def lateral_size(self) -> float:
+        """The cylinder's diameter or the periodic cell's width (m)."""
+        size = self.diameter if self.diameter is not None else self.width
+        assert size is not None, "the spec's validator requires one of sample.diameter or sample.width"
+        return size
+
+    def section_area(self) -> float:
+        """Cross-section at generation (m²): π D²/4, or width² for a periodic cell."""
+        if self.diameter is not None:
+            return math.pi / 4 * self.diameter**2
+        return self.lateral_size**2
+
+    def volume(self) -> float:
+        """Volume at generation (m³)."""
+        return self.section_area() * self.height
 
 
 class LameWall(Strict):
@@ -323,7 +346,30 @@ class Membrane(Strict):
         type="lame_wall", youngs_modulus=1.0e10, poisson_ratio=0.3, thickness=2.0e-3)
 
 
-Boundary = Annotated[Union[LameWall, Membrane], Field(discriminator="type")]
+class PeriodicCell(Strict):
+    """A periodic cuboid cell without walls (seed 002): the cell's three sides are strain-rate
+    controlled by one stress servo (orchestrator/control/cell.py), on all three axes in the
+    isotropic stage and on the two lateral axes in shear, while the axial side shortens at the
+    prescribed strain rate. The stress is the Love–Weber average over the contacts."""
+
+    type: Annotated[Literal["periodic"], doc("'periodic': a periodic cuboid cell (sample.width × sample.width × "
+                                             "sample.height) whose sides a stress servo drives; no walls.", None)]
+    relaxation: Annotated[float, Field(gt=0, le=1),
+                          doc("Loop gain λ of the cell servo: a stress error e asks for the strain λ e / M "
+                              "over one control interval (M = k/d the packing's reference modulus), plus an "
+                              "integral term of 10 intervals with anti-windup.", DIMENSIONLESS)] = 0.5
+    max_strain_rate: Annotated[Optional[Positive],
+                               doc("Largest strain rate the servo gives a side of the cell. Absent: 10 times "
+                                   "the shear strain rate, and at least the rate of inertia number 1e-3 at σ3. "
+                                   "Also capped so that a side moves at most half the neighbour skin per time "
+                                   "step.", "1/s")] = None
+    control_time: Annotated[Optional[Positive],
+                            doc("Time between two servo updates of the cell, which also averages the stresses "
+                                "over it (at least 5 time steps, at most a tenth of the shear stage). Absent: ten "
+                                "critical time steps.", "s")] = None
+
+
+Boundary = Annotated[Union[LameWall, Membrane, PeriodicCell], Field(discriminator="type")]
 
 
 class Isotropic(Strict):
@@ -440,15 +486,36 @@ class Spec(Strict):
     contact: Annotated[Contact, doc("The contact law between grains and with the walls.", None)]
     sample: Annotated[Sample, doc("The cylindrical sample and how it is generated.", None)]
     boundary: Annotated[Boundary, doc("The lateral boundary that applies the cell pressure, chosen by its "
-                                      "type: 'lame_wall' or 'membrane'.", None)]
+                                      "type: 'lame_wall', 'membrane' or 'periodic'.", None)]
     stages: Annotated[Stages, doc("The loading stages after generation.", None)]
     numerics: Annotated[Numerics, doc("Time step and neighbour settings.", None)] = Numerics()
 
     @model_validator(mode="after")
     def _check(self) -> "Spec":
+        sample = self.sample
+        if self.boundary.type == "periodic":
+            if sample.width is None:
+                fail("sample.width", None, "the side of the periodic cell in m, required with boundary 'periodic'")
+            if sample.diameter is not None:
+                fail("sample.diameter", sample.diameter, "nothing with boundary 'periodic' (its cell takes "
+                     "sample.width)")
+            if sample.generation.method == "gravity":
+                fail("sample.generation.method", "gravity", "'radius_growth' or 'file' with boundary 'periodic' "
+                     "(a periodic cell has no floor to deposit on)")
+            if self.contact.wall.platen_friction is not None:
+                fail("contact.wall.platen_friction", self.contact.wall.platen_friction,
+                     "nothing with boundary 'periodic' (a periodic cell has no platens)")
+        else:
+            if sample.diameter is None:
+                fail("sample.diameter", None, f"the sample's diameter in m, required with boundary "
+                     f"'{self.boundary.type}'")
+            if sample.width is not None:
+                fail("sample.width", sample.width, "nothing unless boundary is 'periodic' (a cylinder takes "
+                     "sample.diameter)")
         d_max = max(row.diameter for row in self.particles.psd)
-        if d_max * 4 > self.sample.diameter:
-            fail("particles.psd", d_max, f"diameters at most a quarter of sample.diameter ({self.sample.diameter})")
+        size_key = "sample.width" if self.boundary.type == "periodic" else "sample.diameter"
+        if d_max * 4 > sample.lateral_size:
+            fail("particles.psd", d_max, f"diameters at most a quarter of {size_key} ({sample.lateral_size})")
         from_file = self.sample.generation.method == "file"
         given = self.particles.count is not None or self.particles.porosity is not None
         if from_file and given:

@@ -13,6 +13,7 @@ import numpy as np
 from orchestrator.engines import contract
 from orchestrator.engines.liggghts.context import INPUTS, PARK_FACTOR, deck_context
 from orchestrator.engines.liggghts.meshes import platen_stl
+from orchestrator.engines.liggghts.periodic import periodic_context
 from orchestrator.plan.membrane import MEMBRANE_JSON, MembraneSetup
 from orchestrator.plan.build import Plan
 from orchestrator.core.templating import num, render_template
@@ -67,6 +68,13 @@ def parked_membrane(membrane: MembraneSetup) -> np.ndarray:
 def render(spec_dict: dict[str, Any], plan: Plan, packing: PreparedPacking, spec_hash: str,
            membrane: MembraneSetup | None = None) -> dict[str, str]:
     """All input files of a LIGGGHTS run, as {file name: text}."""
+    if plan.boundary == "periodic":
+        context = periodic_context(spec_dict, plan, len(packing.diameter), spec_hash)
+        return {
+            DECK: render_template("liggghts/in.periodic.j2", **context),
+            INPUTS["data"]: data_file(packing, plan, spec_dict["particles"]["density"], None, context["n_types"]),
+            contract.PLAN_JSON: json.dumps(plan.to_dict(), indent=2) + "\n",
+        }
     context = deck_context(spec_dict, plan, len(packing.diameter), spec_hash, membrane)
     deck = render_template("liggghts/in.triaxial.j2", **context)
     files = {

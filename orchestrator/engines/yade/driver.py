@@ -31,9 +31,10 @@ from yade import (  # noqa: E402  (O and the classes are builtins under `yade -x
     InteractionLoop, Ip2_CohFrictMat_CohFrictMat_CohFrictPhys, Ip2_FrictMat_FrictMat_FrictPhys,
     Ip2_FrictMat_FrictMat_MindlinPhys, Ip2_ViscElMat_ViscElMat_ViscElPhys, Law2_ScGeom6D_CohFrictPhys_CohesionMoment,
     Law2_ScGeom_FrictPhys_CundallStrack, Law2_ScGeom_MindlinPhys_Mindlin, Law2_ScGeom_ViscElPhys_Basic,
-    LinearDragEngine, MatchMaker, NewtonIntegrator, O, PyRunner, Quaternion, Vector3, ViscElMat, utils,
+    LinearDragEngine, MatchMaker, Matrix3, NewtonIntegrator, O, PyRunner, Quaternion, Vector3, ViscElMat, utils,
 )
 
+import ctt_control_cell as cell  # noqa: E402
 import ctt_control_lame as lame  # noqa: E402
 import ctt_control_membrane as membrane  # noqa: E402
 import ctt_control_schedule as schedule  # noqa: E402
@@ -71,13 +72,20 @@ def setup(path=PARAMS):
     PANELS = P["wall_panels"]
     FACTOR = P["equal_area_factor"]
     THICK = P["panel_thickness"]
-    MATS, BOTTOM, TOP, PANEL_IDS, NORMALS, IP2, NEWTON = build()
-    SAMPLER = Sampler()
+    if P["periodic"]:
+        MATS, IP2, NEWTON = build_periodic()
+        BOTTOM = TOP = None
+        PANEL_IDS, NORMALS = [], []
+        SAMPLER = CellSampler()
+    else:
+        MATS, BOTTOM, TOP, PANEL_IDS, NORMALS, IP2, NEWTON = build()
+        SAMPLER = Sampler()
     LAME = LameWall()
     MEMBRANE = MembraneBoundary()
 
 
-def build():
+def contact_law():
+    """The grains' materials (the walls' last) and the contact law's Ip2 and Law2."""
     M = P["membrane"]
     if P["law"] == "linear":  # spring-dashpot (LIGGGHTS hooke/stiffness, absolute damping)
         # young/poisson only matter for grain-membrane contacts (FrictPhys: k = 2 E1R1 E2R2/(E1R1 + E2R2))
@@ -93,9 +101,19 @@ def build():
         ip2 = Ip2_FrictMat_FrictMat_MindlinPhys(label="ip2", betan=P["hertz_damping_ratio"],
                                                 betas=P["hertz_damping_ratio"])
         law = Law2_ScGeom_MindlinPhys_Mindlin()
-    wall_mat = mats[-1]
+    return mats, ip2, law
+
+
+def add_grains(mats):
     for x, y, z, r, cls in P["grains"]:
         O.bodies.append(utils.sphere((x, y, z), r, material=mats[cls]))
+
+
+def build():
+    M = P["membrane"]
+    mats, ip2, law = contact_law()
+    wall_mat = mats[-1]
+    add_grains(mats)
     bottom = O.bodies.append(utils.wall((0, 0, 0), axis=2, sense=1, material=wall_mat))
     top = O.bodies.append(utils.wall((0, 0, P["column_height"]), axis=2, sense=-1, material=wall_mat))
     a0 = P["radius0"]
@@ -408,6 +426,162 @@ class MembraneBoundary(object):
         return count
 
 
+# ---------------------------------------------------------------- periodic cell
+def build_periodic():
+    """A periodic cell (boundary 'periodic'): the grains only; the cell's velocity gradient is set
+    by the cell servo (control.cell), and YADE deforms the cell homothetically, moving the grains'
+    positions and velocities with it (Cell.homoDeform), so that relative velocities at contacts
+    see the whole deformation (the LIGGGHTS deck's streaming field does the same)."""
+    mats, ip2, law = contact_law()
+    O.periodic = True
+    O.cell.setBox(*P["cell"])
+    add_grains(mats)
+    newton = NewtonIntegrator(damping=P["newton_damping"], label="newton")
+    O.engines = [
+        ForceResetter(),
+        InsertionSortCollider([Bo1_Sphere_Aabb()], verletDist=P["verlet_distance"]),
+        InteractionLoop([Ig2_Sphere_Sphere_ScGeom()], [ip2], [law]),
+        newton,
+        PyRunner(iterPeriod=SAMPLE, command="SAMPLER.sample()", label="sampler"),
+    ]
+    O.dt = DT
+    return mats, ip2, newton
+
+
+def cell_stress():
+    """The Love-Weber stress (1/V) sum f (x) l over the contacts, compression positive (Pa):
+    xx, yy, zz, xy, xz, yz (utils.getStress() is tension positive)."""
+    s = utils.getStress()
+    return [-s[0, 0], -s[1, 1], -s[2, 2], -s[0, 1], -s[0, 2], -s[1, 2]]
+
+
+class CellSampler(object):
+    """The cell's three normal stresses, sampled every SAMPLE steps; their means over the last
+    control interval feed the cell servo and its stop test."""
+
+    def __init__(self):
+        self.window = max(1, CONTROL // SAMPLE)
+        self.values = [[], [], []]
+
+    def sample(self):
+        s = cell_stress()
+        for axis in range(3):
+            store = self.values[axis]
+            store.append(s[axis])
+            if len(store) > self.window:
+                del store[0]
+
+    def means(self):
+        return [sum(v) / len(v) if v else 0.0 for v in self.values]
+
+
+def set_velocity_gradient(rates):
+    """The cell's velocity gradient: the three strain rates (1/s, extension positive)."""
+    O.cell.velGrad = Matrix3(rates[0], 0, 0, 0, rates[1], 0, 0, 0, rates[2])
+
+
+def cell_unbalanced():
+    """Stopping estimate of seed 002 Eq. 7 (control.unbalance) in the cell."""
+    lx, ly, lz = O.cell.size
+    s = cell_stress()
+    p = (s[0] + s[1] + s[2]) / 3.0
+    return unbalance.unbalanced_estimate(force_sq_sum(), N, grain_contacts(), P["d_mean"], p, lx * ly, lz)
+
+
+def fluctuation_energy():
+    """Kinetic energy of the grains' motion relative to the cell's homothetic field (J)."""
+    grad = O.cell.velGrad
+    total = 0.0
+    for i in range(N):
+        s = O.bodies[i].state
+        total += 0.5 * s.mass * (s.vel - grad * s.pos).squaredNorm()
+    return total
+
+
+class CellTable(object):
+    """A periodic cell's raw table (the contract's periodic raw columns), one row per call."""
+
+    def __init__(self, path):
+        self.columns = C["periodic_raw_columns"]
+        self.handle = open(path, "w", buffering=1)
+        self.handle.write(" ".join(self.columns) + "\n")
+
+    def row(self):
+        lx, ly, lz = O.cell.size
+        s = cell_stress()
+        values = {"step": O.iter, "lx": lx, "ly": ly, "lz": lz, "sxx": s[0], "syy": s[1], "szz": s[2],
+                  "sxy": s[3], "sxz": s[4], "syz": s[5], "contact_ends": 2 * grain_contacts(),
+                  "force_sq_sum": force_sq_sum(), "kinetic_energy": fluctuation_energy()}
+        self.handle.write("%d " % values["step"] + " ".join("%.15g" % values[c] for c in self.columns[1:]) + "\n")
+
+    def close(self):
+        self.handle.close()
+
+
+def cell_isotropic():
+    """The cell servo on x, y and z to sigma3; after every control interval the stop test
+    (control.cell), then, unless it passed, the servo's new rates: the order of the LIGGGHTS deck.
+    Returns the servo, whose error sums the shear stage continues."""
+    say("%s isotropic" % C["markers"]["stage"])
+    set_friction(P["friction"])
+    table = CellTable(FILES["table_isotropic"])
+    rule = cell.CellServo(P["cell_gain"], P["cell_integral"], P["cell_max_rate"])
+    converged = False
+    for chunk in schedule.stage_chunks(P["iso_max_chunks"], CONTROL):
+        run_chunk(chunk)
+        if schedule.due(O.iter, P["output_steps"]):
+            table.row()
+        means = SAMPLER.means()
+        if cell.cell_isotropic_done(means, SIGMA3, P["iso_tolerance"], cell_unbalanced, P["iso_max_unbalanced"]):
+            converged = True
+            break
+        set_velocity_gradient(rule.rates(means, SIGMA3))
+    if not converged:
+        say("%s isotropic stage reached max_steps without converging" % C["markers"]["warning"])
+    set_velocity_gradient([0.0, 0.0, 0.0])  # the cell stops (its streaming field leaves the grains)
+    table.close()
+    means = SAMPLER.means()
+    say("%s sa %.9g %.9g sr %.9g unbalanced %.9g" % (
+        C["markers"]["isotropic_done"], means[2], means[2], 0.5 * (means[0] + means[1]), cell_unbalanced()))
+    write_state(FILES["isotropic"])
+    return rule
+
+
+def cell_shear(rule):
+    """z shortened at the prescribed engineering rate (control.cell.axial_rate), x and y held at
+    sigma3 by the cell servo, which updates after every control interval."""
+    lx, ly, h0 = O.cell.size
+    say("%s shear h0 %.15g R0 %.15g" % (C["markers"]["stage"], h0, math.sqrt(lx * ly / math.pi)))
+    table = CellTable(FILES["table_shear"])
+    handles = [open(FILES[name], "w") for name in ("contact_forces", "contacts", "particles")]
+    forces, contacts, particles = handles
+
+    def outputs(start=False):
+        if start or schedule.due(O.iter, P["output_steps"]):
+            table.row()
+            write_contacts(forces, full=False)
+        if start or schedule.due(O.iter, P["snapshot_steps"]):
+            write_contacts(contacts, full=True)
+            write_particles(particles)
+
+    outputs(start=True)
+    rates = [0.0, 0.0, 0.0]
+    for phase in P["shear_phases"]:
+        direction = phase["direction"]
+        rates[2] = cell.axial_rate(P["strain_rate"], direction, h0, O.cell.size[2])
+        set_velocity_gradient(rates)
+        for _ in range(int(phase["chunks"])):
+            run_chunk(CONTROL)
+            outputs()
+            axial = cell.axial_rate(P["strain_rate"], direction, h0, O.cell.size[2])
+            rates = rule.rates(SAMPLER.means(), SIGMA3, controlled=(True, True, False), prescribed=(0.0, 0.0, axial))
+            set_velocity_gradient(rates)
+    for handle in handles:
+        handle.close()
+    table.close()
+    say("%s steps %d" % (C["markers"]["done"], O.iter))
+
+
 # ---------------------------------------------------------------- outputs
 class Table(object):
     """A raw table (the contract's raw columns), one row per call."""
@@ -452,8 +626,12 @@ class MembraneTable(object):
 
 def dump_header(handle, count, columns, local=False):
     box = P["box"]
-    handle.write("ITEM: TIMESTEP\n%d\nITEM: NUMBER OF %s\n%d\nITEM: BOX BOUNDS ff ff ff\n" %
-                 (O.iter, "ENTRIES" if local else "ATOMS", count))
+    bounds = "ff ff ff"
+    if P["periodic"]:  # the cell as it is now
+        size = O.cell.size
+        box, bounds = [0.0, size[0], 0.0, size[1], 0.0, size[2]], "pp pp pp"
+    handle.write("ITEM: TIMESTEP\n%d\nITEM: NUMBER OF %s\n%d\nITEM: BOX BOUNDS %s\n" %
+                 (O.iter, "ENTRIES" if local else "ATOMS", count, bounds))
     handle.write("%.9g %.9g\n%.9g %.9g\n%.9g %.9g\n" % tuple(box))
     handle.write("ITEM: %s %s\n" % ("ENTRIES" if local else "ATOMS", " ".join(columns)))
 
@@ -465,7 +643,8 @@ def write_particles(handle, full=True):
     for i in range(N):
         b = O.bodies[i]
         s = b.state
-        values = {"id": i + 1, "type": b.material.id + 1, "x": s.pos[0], "y": s.pos[1], "z": s.pos[2],
+        pos = O.cell.wrap(s.pos) if P["periodic"] else s.pos  # a periodic cell's grains inside it
+        values = {"id": i + 1, "type": b.material.id + 1, "x": pos[0], "y": pos[1], "z": pos[2],
                   "radius": b.shape.radius}
         if full:
             f = O.forces.f(i)
@@ -520,8 +699,14 @@ def write_contacts(handle, full):
         values = {"fx": f[0], "fy": f[1], "fz": f[2]}
         if full:
             p1, p2 = O.bodies[inter.id1].state.pos, O.bodies[inter.id2].state.pos
+            across = 0
+            if P["periodic"]:  # grain 1 inside the cell, grain 2 at the image it touches
+                shift = O.cell.hSize * Vector3(*[float(k) for k in inter.cellDist])
+                across = int(any(inter.cellDist[k] != 0 for k in range(3)))
+                wrapped = O.cell.wrap(p1)
+                p1, p2 = wrapped, wrapped + (p2 + shift - p1)
             values.update(x1=p1[0], y1=p1[1], z1=p1[2], x2=p2[0], y2=p2[1], z2=p2[2], id1=inter.id1 + 1,
-                          id2=inter.id2 + 1, periodic=0, fnx=-fn[0], fny=-fn[1], fnz=-fn[2],
+                          id2=inter.id2 + 1, periodic=across, fnx=-fn[0], fny=-fn[1], fnz=-fn[2],
                           ftx=-fs[0], fty=-fs[1], ftz=-fs[2])
         lines.append(_format(values, columns))
     dump_header(handle, len(lines), columns, local=True)
@@ -672,6 +857,9 @@ def main(path=PARAMS):
     setup(path)
     say("CTT_YADE %s (%s): %d grains, dt %.6g s" % (P["name"], P["spec_hash"], N, DT))
     generation()
+    if P["periodic"]:
+        cell_shear(cell_isotropic())
+        return
     isotropic()
     if P["membrane"]:
         membrane_stage()

@@ -224,6 +224,9 @@ def params(spec_dict: dict[str, Any], plan: Plan, packing: PreparedPacking, spec
         "lame_step": plan.lame_step, "lame_integral": plan.lame_integral, "max_wall_step": plan.max_wall_step,
         "strain_rate": plan.strain_rate, "d_mean": plan.d_mean, "n_particles": plan.n_particles,
         "box": plan.box,
+        # a periodic cell: its initial sides and the cell servo's numbers (control.cell)
+        "periodic": plan.boundary == "periodic", "cell": plan.box[1::2],
+        "cell_gain": plan.cell_gain, "cell_integral": plan.cell_integral, "cell_max_rate": plan.cell_max_rate,
         "membrane": membrane_params(membrane, plan),
         "contract": contract.as_data(),
     }
