@@ -122,7 +122,7 @@ def place_random_periodic(radii: np.ndarray, sides: tuple[float, float, float], 
             break
         else:
             raise PackingError(f"could not place sphere {count + 1} of {len(radii)} without overlap in the "
-                               "periodic cell: lower the count, raise the porosity or the initial_scale")
+                               "periodic cell: lower the count, raise the porosity or lower the initial_scale")
     inverse = np.empty_like(order)
     inverse[order] = np.arange(len(order))
     return xyz[inverse]
