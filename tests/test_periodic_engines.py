@@ -120,12 +120,8 @@ def fcc_spec(folder: Path, friction: float) -> Path:
     return path
 
 
-YADE_FCC = pytest.mark.xfail(strict=True, reason="YADE's periodic cell gives σ1/σ3 = 2.41 for μ = 0.3 (theory 3.71): "
-                                                 "its tangential forces leave the loading plane (issue 18 note)")
-
-
 @pytest.mark.parametrize("engine", [pytest.param("liggghts", marks=ENGINE_MARKS["liggghts"]),
-                                    pytest.param("yade", marks=[ENGINE_MARKS["yade"], YADE_FCC])])
+                                    pytest.param("yade", marks=ENGINE_MARKS["yade"])])
 @pytest.mark.parametrize("friction", [0.1, 0.3])
 def test_fcc_array_reaches_thorntons_peak_stress_ratio(engine, friction, tmp_path):
     """Thornton (1979): an FCC array of equal spheres with friction μ, compressed along a cube axis

@@ -146,7 +146,8 @@ def _fake_yade():
                  "Ip2_CohFrictMat_CohFrictMat_CohFrictPhys", "Ip2_FrictMat_FrictMat_FrictPhys",
                  "Law2_ScGeom_ViscElPhys_Basic", "Law2_ScGeom_MindlinPhys_Mindlin",
                  "Law2_ScGeom6D_CohFrictPhys_CohesionMoment", "Law2_ScGeom_FrictPhys_CundallStrack",
-                 "NewtonIntegrator", "PyRunner", "LinearDragEngine", "Matrix3"):
+                 "NewtonIntegrator", "PyRunner", "LinearDragEngine", "Matrix3", "FrictViscoMat",
+                 "Ip2_FrictViscoMat_FrictViscoMat_FrictViscoPhys", "Law2_ScGeom_FrictViscoPhys_CundallStrackVisco"):
         setattr(module, name, type(name, (Thing,), {}))
     grown = []
 

@@ -21,6 +21,8 @@ from orchestrator.engines import contract
 from orchestrator.plan.build import Plan
 from orchestrator.plan.membrane import MembraneSetup
 
+#: LIGGGHTS' largest Young's modulus in SI units without ``hard_particles yes`` (Pa).
+HARD_PARTICLE_MODULUS = 1.0e9
 #: Radius growth is split into this many runs so the neighbour lists follow the radii.
 GROWTH_CHUNKS = 10
 #: Type-pair matrices of the contact law, as the deck formats them.
@@ -135,7 +137,10 @@ def _contact_types(spec_dict: dict[str, Any], plan: Plan, membrane: Optional[Mem
                  for key, matrix in pairs.items()}
         per_type = {key: values + [values[plan.wall_type - 1]] if values else values for key, values in per_type.items()}
         n_types += 1
-    return {"pairs": pairs, "per_type": per_type, "n_types": n_types, "platen_type": platen_type}
+    # LIGGGHTS refuses Young's moduli above 1 GPa in SI units unless told the grains are hard
+    hard = any(value > HARD_PARTICLE_MODULUS for value in per_type["youngs"])
+    return {"pairs": pairs, "per_type": per_type, "n_types": n_types, "platen_type": platen_type,
+            "hard_particles": hard}
 
 
 def _growth(plan: Plan) -> dict[str, Any]:

@@ -31,6 +31,7 @@ from yade import (  # noqa: E402  (O and the classes are builtins under `yade -x
     InteractionLoop, Ip2_CohFrictMat_CohFrictMat_CohFrictPhys, Ip2_FrictMat_FrictMat_FrictPhys,
     Ip2_FrictMat_FrictMat_MindlinPhys, Ip2_ViscElMat_ViscElMat_ViscElPhys, Law2_ScGeom6D_CohFrictPhys_CohesionMoment,
     Law2_ScGeom_FrictPhys_CundallStrack, Law2_ScGeom_MindlinPhys_Mindlin, Law2_ScGeom_ViscElPhys_Basic,
+    FrictViscoMat, Ip2_FrictViscoMat_FrictViscoMat_FrictViscoPhys, Law2_ScGeom_FrictViscoPhys_CundallStrackVisco,
     LinearDragEngine, MatchMaker, Matrix3, NewtonIntegrator, O, PyRunner, Quaternion, Vector3, ViscElMat, utils,
 )
 
@@ -432,7 +433,7 @@ def build_periodic():
     by the cell servo (control.cell), and YADE deforms the cell homothetically, moving the grains'
     positions and velocities with it (Cell.homoDeform), so that relative velocities at contacts
     see the whole deformation (the LIGGGHTS deck's streaming field does the same)."""
-    mats, ip2, law = contact_law()
+    mats, ip2, law = periodic_contact_law()
     O.periodic = True
     O.cell.setBox(*P["cell"])
     add_grains(mats)
@@ -446,6 +447,21 @@ def build_periodic():
     ]
     O.dt = DT
     return mats, ip2, newton
+
+
+def periodic_contact_law():
+    """The contact law in a periodic cell: the Hertz-Mindlin law as elsewhere; the linear law as
+    FrictVisco (params "frictvisco", orchestrator.engines.yade.render.frictvisco_params says why:
+    ViscElPhys adds the periodic image's shift velocity with the wrong sign)."""
+    F = P["frictvisco"]
+    if not F:
+        return contact_law()
+    mats = [O.materials.append(FrictViscoMat(young=1.0, poisson=1.0, betan=F["betan"], density=P["density"],
+                                             frictionAngle=0.0)) for _ in P["materials"]]
+    ip2 = Ip2_FrictViscoMat_FrictViscoMat_FrictViscoPhys(
+        label="ip2", kn=MatchMaker(matches=[(int(i), int(j), float(k)) for i, j, k in F["kn"]]),
+        kRatio=MatchMaker(matches=[(int(i), int(j), float(r)) for i, j, r in F["kratio"]]))
+    return mats, ip2, Law2_ScGeom_FrictViscoPhys_CundallStrackVisco()
 
 
 def cell_stress():

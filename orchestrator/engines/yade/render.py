@@ -52,6 +52,7 @@ from orchestrator.engines.base import MappingError
 from orchestrator.plan.membrane import MEMBRANE_JSON, MembraneSetup
 from orchestrator.plan.build import Plan
 from orchestrator.plan.prepare import PreparedPacking
+from orchestrator.spec.model import Damping
 
 SCRIPT = "triaxial.py"
 PARAMS = "params.json"
@@ -228,8 +229,31 @@ def params(spec_dict: dict[str, Any], plan: Plan, packing: PreparedPacking, spec
         "periodic": plan.boundary == "periodic", "cell": plan.box[1::2],
         "cell_gain": plan.cell_gain, "cell_integral": plan.cell_integral, "cell_max_rate": plan.cell_max_rate,
         "membrane": membrane_params(membrane, plan),
+        "frictvisco": frictvisco_params(spec_dict, plan) if plan.boundary == "periodic" and law == "linear" else None,
         "contract": contract.as_data(),
     }
+
+
+def frictvisco_params(spec_dict: dict[str, Any], plan: Plan) -> dict[str, Any]:
+    """The linear spring-dashpot of a periodic cell as YADE's FrictVisco law (FrictViscoMat,
+    Ip2_FrictViscoMat_FrictViscoMat_FrictViscoPhys, Law2_ScGeom_FrictViscoPhys_CundallStrackVisco).
+
+    Not ViscElPhys: Law2_ScGeom_ViscElPhys_Basic adds the periodic image's shift velocity with the
+    wrong sign (relative velocity v1 - v2 + shiftVel instead of - shiftVel), so every contact
+    across a face of a deforming cell slides spuriously (an FCC array then peaks at σ1/σ3 = 2.39
+    for μ = 0.3 instead of 3.71; docs/engines.md). FrictVisco takes its relative velocity from
+    ScGeom. Per grain pair: LIGGGHTS' kn and kt/kn of the plan's tables (MatchMaker), and the
+    spec's critical damping ratio as betan (the plan's gamman = 2 ζ sqrt(m_eff kn)). It has no
+    tangential dashpot."""
+    n = plan.n_types
+    grains = n - 1  # the last type is the walls'
+    kn, kratio = [], []
+    for i in range(grains):
+        for j in range(i, grains):
+            k = plan.kn[i * n + j]
+            kn.append([i, j, k])
+            kratio.append([i, j, plan.kt[i * n + j] / k])
+    return {"kn": kn, "kratio": kratio, "betan": Damping(**spec_dict["contact"]["damping"]).critical_ratio()}
 
 
 def membrane_params(setup: MembraneSetup | None, plan: Plan) -> dict[str, Any] | None:
