@@ -4,7 +4,9 @@ grains' mean strain, and an FCC array reaches Thornton's analytic peak stress ra
 
 from __future__ import annotations
 
+import json
 import math
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -19,7 +21,9 @@ from .conftest import ENGINE_MARKS, ROOT, _shared_runs
 
 pytestmark = [pytest.mark.solver]
 
-PERIODIC = ROOT / "configs" / "smoke_periodic.yaml"
+#: both engines run the same packing file (Hertz–Mindlin, 222 grains): the cross-engine test
+#: compares them, the other tests check each
+CROSS = ROOT / "configs" / "cross_engine_periodic.yaml"
 ENGINES = [pytest.param(e, marks=m) for e, m in ENGINE_MARKS.items()]
 
 
@@ -27,7 +31,7 @@ ENGINES = [pytest.param(e, marks=m) for e, m in ENGINE_MARKS.items()]
 def cell_run(request, tmp_path_factory):
     from orchestrator.api import run_spec
 
-    return run_spec(PERIODIC, _shared_runs(tmp_path_factory, f"periodic_{request.param}"), engine=request.param,
+    return run_spec(CROSS, _shared_runs(tmp_path_factory, f"periodic_{request.param}"), engine=request.param,
                     quiet=True)
 
 
@@ -83,6 +87,23 @@ def test_the_cell_strain_is_the_grains_mean_strain(cell_run):
     grain_volume = np.prod(1 + grain_strain) - 1
     cell_volume = np.prod(1 + cell_strain) - 1
     assert abs(grain_volume - cell_volume) < 0.1 * abs(cell_strain[2])
+
+
+@pytest.fixture(scope="module")
+def both_cells(tmp_path_factory):
+    from orchestrator.api import run_spec
+
+    if any(shutil.which(name) is None for name in ENGINE_MARKS):
+        pytest.skip("needs both solvers")
+    return {e: run_spec(CROSS, _shared_runs(tmp_path_factory, f"periodic_{e}"), engine=e, quiet=True)
+            for e in ENGINE_MARKS}
+
+
+def test_both_engines_agree_on_the_same_packing(both_cells):
+    summaries = {e: json.loads((run.path / "summary.json").read_text()) for e, run in both_cells.items()}
+    lig, yad = summaries["liggghts"], summaries["yade"]
+    assert yad["youngs_modulus_initial"] == pytest.approx(lig["youngs_modulus_initial"], rel=0.10)
+    assert yad["peak_q"] == pytest.approx(lig["peak_q"], rel=0.10)
 
 
 def fcc_packing(path: Path, cells: int, diameter: float) -> float:
