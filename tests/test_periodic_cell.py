@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import math
 import re
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -157,3 +156,17 @@ def test_a_cell_is_read_as_the_cylinder_of_its_volume():
     assert table["eps_a"].iloc[1] == pytest.approx((0.012 - 0.0114) / 0.012)
     assert table["sigma_a"].iloc[1] == pytest.approx(2.5e5) and table["sigma_r"].iloc[1] == pytest.approx(0.99e5)
     assert table["porosity"].iloc[0] == pytest.approx(0.4)
+
+
+def test_the_fcc_packing_file_is_the_lattice_of_touching_spheres():
+    from orchestrator.plan.packing import fcc_lattice
+
+    frame = pd.read_csv(ROOT / "configs" / "packings" / "fcc_108.csv")
+    centres, side = fcc_lattice(3, 2.0e-3)
+    assert np.allclose(frame[["x", "y", "z"]].to_numpy(), centres, rtol=0, atol=1e-15)
+    spec = load_spec(ROOT / "configs" / "fcc_check.yaml")
+    assert spec.sample.width == pytest.approx(side, rel=1e-15)
+    i, j = np.triu_indices(len(centres), 1)
+    distance = np.linalg.norm(minimum_image(centres[i] - centres[j], np.array([side] * 3)), axis=1)
+    assert distance.min() == pytest.approx(2.0e-3, rel=1e-12)  # touching, none overlapping
+    assert np.sum(np.isclose(distance, 2.0e-3, rtol=1e-9)) == 6 * len(centres)  # 12 contacts each

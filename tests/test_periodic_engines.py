@@ -5,7 +5,6 @@ grains' mean strain, and an FCC array reaches Thornton's analytic peak stress ra
 from __future__ import annotations
 
 import json
-import math
 import shutil
 from pathlib import Path
 
@@ -106,38 +105,17 @@ def test_both_engines_agree_on_the_same_packing(both_cells):
     assert yad["peak_q"] == pytest.approx(lig["peak_q"], rel=0.10)
 
 
-def fcc_packing(path: Path, cells: int, diameter: float) -> float:
-    """An FCC array of touching spheres (cube side a = d √2), shifted by a/4 so that no centre
-    lies on a face; returns the cell's side."""
-    a = diameter * math.sqrt(2)
-    basis = np.array([[0, 0, 0], [0.5, 0.5, 0], [0.5, 0, 0.5], [0, 0.5, 0.5]])
-    points = [(np.array([i, j, k]) + b + 0.25) * a for i in range(cells) for j in range(cells)
-              for k in range(cells) for b in basis]
-    with open(path, "w") as handle:
-        handle.write("x,y,z,diameter\n")
-        for p in points:
-            handle.write(",".join(repr(float(v)) for v in (*p, diameter)) + "\n")
-    return float(cells * a)
+FCC = ROOT / "configs" / "fcc_check.yaml"
 
 
 def fcc_spec(folder: Path, friction: float) -> Path:
-    """An FCC array loaded along a cube axis. The small time step and damping: in a packing with
-    12 contacts per grain the rotational dashpots at dt = 0.2 t_c and a damping ratio 0.2 are at
-    the explicit integrator's stability limit and the grains spin (docs/method.md)."""
-    d = 2.0e-3
-    side = fcc_packing(folder / "fcc.csv", 3, d)
-    spec = {
-        "name": f"fcc_mu{friction}", "particles": {"density": 2500.0, "psd": [{"diameter": d, "fraction": 1.0}]},
-        "contact": {"law": "linear", "kn": 1.0e5, "ks": 1.0e5, "friction": friction, "damping": {"ratio": 0.1}},
-        "sample": {"width": side, "height": side, "generation": {"method": "file", "file": "fcc.csv"}},
-        "boundary": {"type": "periodic", "relaxation": 0.3},
-        "stages": {"isotropic": {"sigma3": 1.0e5},
-                   "shear": {"target_axial_strain": 0.008, "inertia_number": 1.0e-4, "output_interval": 0.0004,
-                             "snapshot_interval": 0.004}},
-        "numerics": {"timestep_fraction": 0.05},
-    }
+    """configs/fcc_check.yaml with friction μ (its packing file by absolute path)."""
+    data = yaml.safe_load(FCC.read_text())
+    data["name"] = f"fcc_mu{friction}"
+    data["contact"]["friction"] = friction
+    data["sample"]["generation"]["file"] = str(FCC.parent / data["sample"]["generation"]["file"])
     path = folder / f"fcc_mu{friction}.yaml"
-    path.write_text(yaml.safe_dump(spec, sort_keys=False))
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
     return path
 
 

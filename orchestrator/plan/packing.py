@@ -92,6 +92,17 @@ def place_random(radii: np.ndarray, cyl_radius: float, z_low: float, z_high: flo
     return xyz[inverse]
 
 
+def fcc_lattice(cells: int, diameter: float) -> tuple[np.ndarray, float]:
+    """A face-centred cubic array of touching equal spheres filling a periodic cube of ``cells``
+    unit cells per side (cube side a = d √2, 4 cells³ spheres), shifted by a/4 so that no centre
+    lies on a face: (centres, the cell's side). The analytic check of docs/method.md."""
+    a = diameter * math.sqrt(2)
+    basis = np.array([[0, 0, 0], [0.5, 0.5, 0], [0.5, 0, 0.5], [0, 0.5, 0.5]])
+    corners = np.array([(i, j, k) for i in range(cells) for j in range(cells) for k in range(cells)], dtype=float)
+    centres = ((corners[:, None, :] + basis[None, :, :]).reshape(-1, 3) + 0.25) * a
+    return centres, float(cells * a)
+
+
 def place_random_periodic(radii: np.ndarray, sides: tuple[float, float, float], rng: np.random.Generator,
                           max_tries: int = 2000) -> np.ndarray:
     """Random sequential placement of non-overlapping spheres in a periodic cell [0, sides) (largest
