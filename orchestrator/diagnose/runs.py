@@ -26,7 +26,7 @@ from orchestrator.run.rundir import RunDir, run_dir_for
 from orchestrator.series.sweep import Member, Series, run_series
 from orchestrator.spec.model import Spec
 from orchestrator.engines import check_engine
-from orchestrator.spec.loading import parse_spec, spec_hash, spec_to_dict
+from orchestrator.spec.loading import identity_data, parse_spec, spec_hash, spec_to_dict
 from orchestrator.diagnose.effects import Effect
 from orchestrator.diagnose.observation import Curve
 from orchestrator.diagnose.parameters import Parameter, set_path
@@ -115,7 +115,7 @@ def apply_theta(base: Spec, theta: Theta, parameters: dict[str, Parameter], effe
 
 
 def _digest(data: dict) -> str:
-    return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:10]
+    return hashlib.sha256(json.dumps(identity_data(data), sort_keys=True).encode()).hexdigest()[:10]
 
 
 class Evaluator:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import hashlib
 import json
 import math
@@ -175,9 +176,28 @@ def spec_to_dict(spec: Spec) -> dict[str, Any]:
     return spec.model_dump(mode="json")
 
 
+#: keys added to the spec model after specs without them were run: left out of the hash while
+#: unset (None), so that a spec that does not use them keeps its hash, its run directory's name
+#: and its finished runs across the upgrade
+UNHASHED_WHEN_UNSET = (("sample", "width"),)
+
+
+def identity_data(data: dict[str, Any]) -> dict[str, Any]:
+    """A spec mapping as its identity hashes see it: the UNHASHED_WHEN_UNSET keys that are None
+    left out (a copy; ``data`` is not changed)."""
+    data = copy.deepcopy(data)
+    for path in UNHASHED_WHEN_UNSET:
+        parent = data
+        for key in path[:-1]:
+            parent = parent.get(key) if isinstance(parent, dict) else None
+        if isinstance(parent, dict) and path[-1] in parent and parent[path[-1]] is None:
+            del parent[path[-1]]
+    return data
+
+
 def spec_hash(spec: Spec) -> str:
     """Eight hex digits identifying the resolved spec (and the packing file's content)."""
-    data = spec_to_dict(spec)
+    data = identity_data(spec_to_dict(spec))
     generation = data["sample"]["generation"]
     if generation.get("file"):
         generation["file"] = hashlib.sha256(Path(generation["file"]).read_bytes()).hexdigest()
