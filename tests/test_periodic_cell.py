@@ -170,3 +170,13 @@ def test_the_fcc_packing_file_is_the_lattice_of_touching_spheres():
     distance = np.linalg.norm(minimum_image(centres[i] - centres[j], np.array([side] * 3)), axis=1)
     assert distance.min() == pytest.approx(2.0e-3, rel=1e-12)  # touching, none overlapping
     assert np.sum(np.isclose(distance, 2.0e-3, rtol=1e-9)) == 6 * len(centres)  # 12 contacts each
+
+
+def test_the_diagnosis_offers_no_platen_or_membrane_effect_for_a_cell():
+    from orchestrator.diagnose.effects import default_candidates
+
+    usable, skipped = default_candidates(load_spec(ROOT / "configs" / "cross_engine_periodic.yaml"))
+    names = {e.name for e in usable}
+    assert "rolling_resistance" in names
+    assert not names & {"platen_friction", "membrane_restraint", "membrane_boundary"}
+    assert "periodic" in skipped["membrane_restraint"] and "platens" in skipped["platen_friction"]

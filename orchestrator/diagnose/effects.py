@@ -127,6 +127,12 @@ def _mono(spec: Spec) -> Optional[str]:
     return None if len(spec.particles.psd) == 1 else "the base psd is not mono-size"
 
 
+def _cylinder(spec: Spec) -> Optional[str]:
+    if spec.boundary.type == "periodic":
+        return "the base is a periodic cell: it has no specimen diameter for the membrane correction 4 E_m t_m εa / D"
+    return None
+
+
 def _has_platen_key(spec: Spec) -> Optional[str]:
     if PLATEN_KEY not in WallContact.model_fields:
         return f"this ctt has no contact.wall.{PLATEN_KEY} key yet"
@@ -202,7 +208,7 @@ LIBRARY: dict[str, Effect] = {e.name: e for e in [
         # up to 2000 N/m: latex (E_m about 1.4 MPa, ASTM D4767; 0.3-0.6 mm: 420-840 N/m) up to 1.4 mm thick
         Parameter("membrane_em_tm", "transform:membrane", 0.0, 2000.0, unit="N/m",
                   description="membrane modulus × thickness E_m t_m"),
-        probe=600.0, kind="transform",
+        probe=600.0, kind="transform", requires=_cylinder,
         transform=lambda c, v, spec: transforms.membrane_restraint(c, v, spec.sample.lateral_size)),
     Effect(
         "apparatus_compliance", "apparatus compliance",
