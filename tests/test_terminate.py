@@ -42,11 +42,11 @@ def test_sigterm_stops_the_solver_and_records_why(tmp_path):
             except json.JSONDecodeError:  # caught mid-write
                 continue
     assert "solver_pid" in status, "the solver did not start"
-    time.sleep(1.0)  # let it write something
+    run_dir = found[0].parent
+    _wait_for_logs([run_dir], 60)  # let it write something
     ctt.send_signal(signal.SIGTERM)
     _, err = ctt.communicate(timeout=30)
     assert ctt.returncode == 143 and "terminated" in err
-    run_dir = found[0].parent
     final = json.loads((run_dir / "status.json").read_text())
     assert final["state"] == "failed" and final["reason"] == "terminated (SIGTERM)"
     assert not _alive(final["solver_pid"])
@@ -75,6 +75,16 @@ def _solver_pids(runs, count: int, seconds: float) -> dict:
     return pids
 
 
+def _wait_for_logs(run_dirs, seconds: float) -> None:
+    """Poll until every run directory's solver has written to its log (instead of a fixed wait)."""
+    deadline = time.time() + seconds
+    while time.time() < deadline:
+        if all((d / "log.liggghts").exists() and (d / "log.liggghts").stat().st_size > 0 for d in run_dirs):
+            return
+        time.sleep(0.05)
+    raise AssertionError(f"no solver output within {seconds} s in {[d.name for d in run_dirs]}")
+
+
 def test_sigterm_stops_every_solver_of_a_parallel_series(tmp_path):
     """A series runs its members in worker threads; the signal reaches only the main thread, which
     must stop the workers' solvers too (before, it waited for them to finish: a killed matrix hung
@@ -85,7 +95,7 @@ def test_sigterm_stops_every_solver_of_a_parallel_series(tmp_path):
                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     pids = _solver_pids(runs, 2, 90)
     assert len(pids) == 2, "the two solvers did not start"
-    time.sleep(1.0)
+    _wait_for_logs(list(pids), 60)  # both solvers are computing
     ctt.send_signal(signal.SIGTERM)
     ctt.communicate(timeout=30)  # before the fix: hung until both solvers finished
     assert ctt.returncode != 0
@@ -108,7 +118,7 @@ def test_sigterm_stops_the_solvers_of_a_series_on_a_dask_cluster(tmp_path):
                                 "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         pids = _solver_pids(runs, 2, 120)
         assert len(pids) == 2, "the two solvers did not start"
-        time.sleep(1.0)
+        _wait_for_logs(list(pids), 60)  # both solvers are computing
         ctt.send_signal(signal.SIGTERM)
         ctt.communicate(timeout=60)
         assert ctt.returncode != 0
