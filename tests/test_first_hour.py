@@ -31,9 +31,11 @@ def _start(*args: str) -> subprocess.Popen:
     return subprocess.Popen(_ctt(*args), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)
 
 
-def _slow_smoke(tmp_path: Path) -> Path:
-    slow = tmp_path / "slow.yaml"  # shear at I = 1e-4: about 20 s, so a signal always lands mid-run
-    slow.write_text(SMOKE.read_text().replace("inertia_number: 1.0e-3", "inertia_number: 1.0e-4"))
+def _slow_smoke(tmp_path: Path, inertia_number: str = "1.0e-4") -> Path:
+    """The smoke spec with a slower shear (I = 1e-4: about 25 s of solver time), so a signal sent
+    as soon as the solver has started always lands mid-run."""
+    slow = tmp_path / "slow.yaml"
+    slow.write_text(SMOKE.read_text().replace("inertia_number: 1.0e-3", f"inertia_number: {inertia_number}"))
     assert slow.read_text() != SMOKE.read_text()
     return slow
 
@@ -48,6 +50,16 @@ def _wait_for_solver(runs: Path, seconds: float = 60) -> tuple[Path, dict]:
                     return path.parent, status
         time.sleep(0.1)
     raise AssertionError("the solver did not start")
+
+
+def _wait_for_output(run_dir: Path, seconds: float = 60) -> None:
+    """Poll until the solver has written to its log (it is computing), instead of a fixed wait."""
+    log, deadline = run_dir / "log.liggghts", time.time() + seconds
+    while time.time() < deadline:
+        if log.exists() and log.stat().st_size > 0:
+            return
+        time.sleep(0.05)
+    raise AssertionError(f"the solver wrote nothing in {seconds} s")
 
 
 def _gone_within(pid: int, seconds: float) -> bool:
@@ -72,10 +84,13 @@ def test_the_default_path_draws_the_bar_and_finishes(tmp_path):
 
 
 def test_sigkill_of_ctt_takes_the_solver_and_the_rerun_reports_it(tmp_path):
-    slow, runs = _slow_smoke(tmp_path), tmp_path / "runs"
+    # the rerun runs this spec to its end, so its shear is slowed less than _slow_smoke's (I = 3e-4:
+    # measured 8 s of solver time, against the kill sent as soon as the solver has written its log;
+    # a kill after the end would fail the 'running' check below, not pass silently)
+    slow, runs = _slow_smoke(tmp_path, "3.0e-4"), tmp_path / "runs"
     ctt = _start("run", str(slow), "--runs-dir", str(runs), "--quiet")
     run_dir, status = _wait_for_solver(runs)
-    time.sleep(1.0)
+    _wait_for_output(run_dir)
     ctt.kill()  # SIGKILL: ctt cannot clean up; the solver must learn that its parent died
     ctt.communicate(timeout=30)
     assert _gone_within(status["solver_pid"], 5.0), "the solver outlived a SIGKILLed ctt"
