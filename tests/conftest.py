@@ -9,6 +9,10 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 SMOKE = ROOT / "configs" / "smoke.yaml"
+SMOKE_MEMBRANE = ROOT / "configs" / "smoke_membrane.yaml"
+#: the runs folder (see _shared_runs) of the membrane runs that tests/test_membrane_vs_wall.py and
+#: tests/test_membrane_engines.py share
+MEMBRANE_RUNS = "membrane"
 
 needs_liggghts = pytest.mark.skipif(shutil.which("liggghts") is None, reason="liggghts not installed")
 needs_yade = pytest.mark.skipif(shutil.which("yade") is None, reason="yade not installed")
@@ -24,6 +28,15 @@ def _shared_runs(tmp_path_factory, name: str) -> Path:
     path = root / f"shared-{name}"
     path.mkdir(exist_ok=True)
     return path
+
+
+def membrane_pair(engine: str, seed: int):
+    """configs/smoke_membrane.yaml in ``engine`` with packing ``seed`` and its rigid-wall twin
+    (``membrane_and_wall``: both take configs/smoke.yaml's Lame wall for the isotropic stage, so the
+    two runs are identical up to the installation of the membrane)."""
+    from orchestrator.spec.loading import load_spec, membrane_and_wall, rebuild
+
+    return membrane_and_wall(rebuild(load_spec(SMOKE_MEMBRANE), {"engine": engine, "seed": seed}), load_spec(SMOKE))
 
 
 @pytest.fixture(scope="session")

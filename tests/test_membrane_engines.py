@@ -1,5 +1,10 @@
 """The flexible bonded-sphere membrane (seed 000 §3) on the real LIGGGHTS and YADE binaries, smoke
-sample (configs/smoke_membrane.yaml, sheared to 15 %), and a weak-bond copy that must break bonds."""
+sample (configs/smoke_membrane.yaml, sheared to 15 %), and a weak-bond copy that must break bonds.
+
+The membrane run checked here is tests/test_membrane_vs_wall.py's of seed 7 (the config's seed):
+configs/smoke_membrane.yaml with configs/smoke.yaml's Lame wall for the isotropic stage before
+the membrane is installed; the session runs it once for both files (conftest.membrane_pair). The
+weak-bond copies run configs/smoke_membrane.yaml as shipped (its stiff isotropic wall)."""
 
 from __future__ import annotations
 
@@ -16,7 +21,7 @@ from orchestrator.parse.dumps import read_dump
 from orchestrator.parse.table import read_particles
 from orchestrator.spec.loading import SpecError, load_spec, parse_spec, rebuild, spec_to_dict
 
-from .conftest import ENGINE_MARKS, ROOT
+from .conftest import ENGINE_MARKS, MEMBRANE_RUNS, ROOT, _shared_runs, membrane_pair
 
 MEMBRANE = ROOT / "configs" / "smoke_membrane.yaml"
 #: Bond strengths (Pa) that break a few bonds of the smoke membrane without tearing it open. The
@@ -35,8 +40,8 @@ def _run(spec, root):
 
 @pytest.fixture(scope="module", params=ENGINES)
 def membrane_run(request, tmp_path_factory):
-    spec = rebuild(load_spec(MEMBRANE), {"engine": request.param})
-    return _run(spec, tmp_path_factory.mktemp(f"membrane_{request.param}"))
+    spec, _ = membrane_pair(request.param, load_spec(MEMBRANE).seed)
+    return _run(spec, _shared_runs(tmp_path_factory, MEMBRANE_RUNS))
 
 
 def _record(run) -> dict:

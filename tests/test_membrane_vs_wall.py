@@ -5,7 +5,8 @@ One packing of 389 grains cannot tell a boundary effect of a few per cent from p
 (per seed, the peak-q ratio spans 0.86-1.19 and the E_i ratio 0.73-1.26), so the criterion is
 on the mean ratio membrane / wall over five packings. Each pair is identical up to the
 installation of the membrane (``specio.membrane_and_wall``); bench/membrane_vs_wall.py prints
-the same figures."""
+the same figures. The runs live in a folder of the session shared with
+tests/test_membrane_engines.py, which checks the membrane itself on seed 7's membrane run."""
 
 from __future__ import annotations
 
@@ -14,9 +15,7 @@ import statistics
 
 import pytest
 
-from orchestrator.spec.loading import load_spec, membrane_and_wall, rebuild
-
-from .conftest import ENGINE_MARKS, ROOT
+from .conftest import ENGINE_MARKS, MEMBRANE_RUNS, _shared_runs, membrane_pair
 
 SEEDS = (7, 8, 9, 10, 11)
 TOLERANCE = 0.15
@@ -24,18 +23,18 @@ ENGINES = [pytest.param(e, marks=[m, pytest.mark.solver]) for e, m in ENGINE_MAR
 
 
 @pytest.mark.parametrize("engine", ENGINES)
-def test_membrane_and_lame_wall_agree_on_initial_modulus_and_peak_q(engine, tmp_path):
+def test_membrane_and_lame_wall_agree_on_initial_modulus_and_peak_q(engine, tmp_path_factory):
     from pathlib import Path
 
     from orchestrator.series.sweep import Member, Series, run_series
 
-    wall = load_spec(ROOT / "configs" / "smoke.yaml")
     series = Series("membrane-vs-wall", "issue 4: membrane against Lame wall", {}, "product")
     for seed in SEEDS:  # the ten runs in parallel (two workers)
-        spec = rebuild(load_spec(ROOT / "configs" / "smoke_membrane.yaml"), {"engine": engine, "seed": seed})
-        for member in membrane_and_wall(spec, wall):
+        for member in membrane_pair(engine, seed):
             series.members.append(Member(len(series.members) + 1, {"seed": seed}, member))
-    record = json.loads((run_series(series, tmp_path, workers=2, quiet=True) / "series.json").read_text())
+    # the runs folder shared with tests/test_membrane_engines.py, whose membrane run is seed 7's here
+    runs = _shared_runs(tmp_path_factory, MEMBRANE_RUNS)
+    record = json.loads((run_series(series, runs, workers=2, quiet=True) / "series.json").read_text())
     assert all(m["state"] == "finished" for m in record["members"]), record["members"]
     summaries = [json.loads((Path(m["run_dir"]) / "summary.json").read_text()) for m in record["members"]]
     ratios: dict[str, list[float]] = {"youngs_modulus_initial": [], "peak_q": []}
