@@ -7,6 +7,9 @@ with no servo, no table and no dump. Both are timed as whole solver processes, s
 LIGGGHTS' plain deck takes the contact-law lines of ctt's deck; YADE's plain script builds its
 scene with ctt's own driver (triaxial.setup) and then removes the sampler.
 
+Each side runs REPEATS times and the fastest counts (the runs are short, so start-up and the
+other core's load would otherwise decide the ratio).
+
 Usage: python bench/bench_periodic.py [config]   (default configs/cross_engine_periodic.yaml)
 """
 
@@ -31,6 +34,7 @@ from orchestrator.engines import contract, engine  # noqa: E402
 from orchestrator.parse.dumps import read_dump  # noqa: E402
 from orchestrator.parse.table import read_raw_table  # noqa: E402
 
+REPEATS = 3
 LAW_LINE = re.compile(r"^(fix m_|hard_particles|pair_style|pair_coeff|timestep)")
 PLAIN_DECK = """units si
 atom_style granular
@@ -120,14 +124,16 @@ def main() -> None:
     plain = {"liggghts": plain_liggghts, "yade": plain_yade}
     with tempfile.TemporaryDirectory() as runs:
         for name, plain_run in plain.items():
-            run = run_spec(config, Path(runs), engine=name, quiet=True, force=True)
-            status = json.loads((run.path / "status.json").read_text())
+            ours_seconds = []
+            for _ in range(REPEATS):
+                run = run_spec(config, Path(runs), engine=name, quiet=True, force=True)
+                ours_seconds.append(json.loads((run.path / "status.json").read_text())["solver_seconds"])
             n = json.loads((run.path / contract.PLAN_JSON).read_text())["n_particles"]
             steps = steps_run(run.path)
-            ours = n * steps / status["solver_seconds"]
-            theirs = n * steps / plain_run(run.path, steps)
+            ours = n * steps / min(ours_seconds)
+            theirs = n * steps / min(plain_run(run.path, steps) for _ in range(REPEATS))
             print(f"{name}: {config.name}, {n} grains, {steps} steps: particle-steps/s ctt {ours:.3g}, plain "
-                  f"{theirs:.3g}, ratio {ours / theirs:.2f} (target >= 0.85)")
+                  f"{theirs:.3g}, ratio {ours / theirs:.2f} (target >= 0.85; fastest of {REPEATS} each)")
 
 
 if __name__ == "__main__":
