@@ -187,7 +187,7 @@ def identity_data(data: dict[str, Any]) -> dict[str, Any]:
     left out (a copy; ``data`` is not changed)."""
     data = copy.deepcopy(data)
     for path in UNHASHED_WHEN_UNSET:
-        parent = data
+        parent: Any = data
         for key in path[:-1]:
             parent = parent.get(key) if isinstance(parent, dict) else None
         if isinstance(parent, dict) and path[-1] in parent and parent[path[-1]] is None:
