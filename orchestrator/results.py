@@ -24,7 +24,7 @@ from orchestrator.engines.contract import DONE
 from orchestrator.parse.outputs import run_engine
 from orchestrator.parse.table import parse_run
 from orchestrator.report import plots
-from orchestrator.run.rundir import MEMBRANE_CSV, MEMBRANE_PROFILE_CSV, PLOT, RESULTS, SPEC, SUMMARY, RunDir
+from orchestrator.run.rundir import BONDS_CSV, MEMBRANE_CSV, MEMBRANE_PROFILE_CSV, PLOT, RESULTS, SPEC, SUMMARY, RunDir
 
 #: what a damaged or foreign directory makes the parser or the analysis raise
 _DAMAGED = (OSError, ValueError, KeyError, TypeError, IndexError)
@@ -38,6 +38,9 @@ class Outputs:
     table: pd.DataFrame
     membrane: Optional[pd.DataFrame] = None
     membrane_profile: Optional[pd.DataFrame] = None
+    #: bonds between grains (spec contact.bond): bonds.csv, and the number installed
+    bonds: Optional[pd.DataFrame] = None
+    bonds_installed: int = 0
 
 
 def _no_shear(run: RunDir) -> ParseError:
@@ -51,6 +54,7 @@ def _damaged(run: RunDir, exc: BaseException) -> ParseError:
 def parse_outputs(run: RunDir) -> Outputs:
     """Parse the solver's outputs; ParseError (nothing written) when they cannot be read or hold
     no shear rows, so a good summary is never replaced by an error record."""
+    from orchestrator.parse.bonds import bond_table, has_bonds, installed_bonds
     from orchestrator.parse.membrane import has_membrane, membrane_profiles, membrane_table
 
     try:
@@ -62,9 +66,17 @@ def parse_outputs(run: RunDir) -> Outputs:
         raise
     except _DAMAGED as exc:
         raise _damaged(run, exc) from None
+    bonds, installed = None, 0
+    if has_bonds(run.path):
+        try:
+            bonds, installed = bond_table(run.path, table), installed_bonds(run.path)
+        except CttError:
+            raise
+        except _DAMAGED as exc:
+            raise _damaged(run, exc) from None
     if not has_membrane(run.path):
-        return Outputs(table)
-    return Outputs(table, membrane_table(run.path, table, engine), membrane_profiles(run.path, table))
+        return Outputs(table, bonds=bonds, bonds_installed=installed)
+    return Outputs(table, membrane_table(run.path, table, engine), membrane_profiles(run.path, table), bonds, installed)
 
 
 def summarize_run(run: RunDir, outputs: Outputs, stdout: Optional[str] = None) -> dict[str, Any]:
@@ -82,6 +94,10 @@ def summarize_run(run: RunDir, outputs: Outputs, stdout: Optional[str] = None) -
     summary.update(analysis.completion(outputs.table, target_strain(run), shear_done(run, stdout)))
     if outputs.membrane is not None:
         summary.update(membrane_summary(outputs.membrane, summary))
+    if outputs.bonds is not None:
+        from orchestrator.parse.bonds import bond_summary
+
+        summary.update(bond_summary(outputs.bonds, outputs.bonds_installed))
     return summary
 
 
@@ -93,6 +109,8 @@ def write_results(run: RunDir, outputs: Outputs, summary: dict[str, Any]) -> Non
         files[MEMBRANE_CSV] = outputs.membrane.to_csv(index=False)
     if outputs.membrane_profile is not None:
         files[MEMBRANE_PROFILE_CSV] = outputs.membrane_profile.to_csv(index=False)
+    if outputs.bonds is not None:
+        files[BONDS_CSV] = outputs.bonds.to_csv(index=False)
     files[PLOT] = plots.test_plot_png(outputs.table, run.path.name)
     for name, data in files.items():
         run.write_file(name, data)

@@ -139,7 +139,7 @@ def _fake_yade():
     module = types.ModuleType("yade")
     module.O = Omega()
     module.Vector3 = Vector3
-    for name in ("Quaternion", "MatchMaker", "ViscElMat", "FrictMat", "CohFrictMat", "ForceResetter",
+    for name in ("Quaternion", "MatchMaker", "ViscElMat", "FrictMat", "CohFrictMat", "CohFrictPhys", "ForceResetter",
                  "InsertionSortCollider", "Bo1_Sphere_Aabb", "Bo1_Wall_Aabb", "Bo1_Box_Aabb", "InteractionLoop",
                  "Ig2_Sphere_Sphere_ScGeom", "Ig2_Sphere_Sphere_ScGeom6D", "Ig2_Wall_Sphere_ScGeom",
                  "Ig2_Box_Sphere_ScGeom", "Ip2_ViscElMat_ViscElMat_ViscElPhys", "Ip2_FrictMat_FrictMat_MindlinPhys",

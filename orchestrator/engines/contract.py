@@ -20,6 +20,8 @@ STDERR = "stderr.txt"
 TABLE_ISOTROPIC = "table_isotropic.txt"
 TABLE_SHEAR = "table_shear.txt"
 TABLE_MEMBRANE = "table_membrane.txt"
+#: the bonds between grains (spec contact.bond) at every table row: BOND_TABLE_COLUMNS
+TABLE_BONDS = "table_bonds.txt"
 #: per-row contact forces of the shear stage (for seed 002 Eq. 7): FORCE_COLUMNS
 CONTACT_FORCES_DUMP = "contact_forces.dump"
 #: snapshots of every grain-grain contact: CONTACT_COLUMNS
@@ -59,6 +61,10 @@ MEMBRANE_TABLE_COLUMNS = ["step", "axial_force", "intact_bonds"]
 MEMBRANE_MEASURED_COLUMNS = ["step", "axial_force", "grain_force_top_row", "grain_force_bottom_row", "radial_force",
                              "transmitted_pressure", "intact_bonds"]
 
+#: columns of table_bonds.txt: step; the bonds still intact, and those broken in tension and in
+#: shear since installation (counts)
+BOND_TABLE_COLUMNS = ["step", "intact", "broken_tension", "broken_shear"]
+
 # --- dumps (LAMMPS text format: ITEM: TIMESTEP / NUMBER OF ... / BOX BOUNDS / ATOMS or ENTRIES) ---
 STATE_COLUMNS = ["id", "type", "x", "y", "z", "radius"]
 PARTICLE_COLUMNS = ["id", "type", "x", "y", "z", "radius", "vx", "vy", "vz", "fx", "fy", "fz",
@@ -82,6 +88,7 @@ WARNING = "CTT_WARNING"
 ISOTROPIC_DONE = "CTT_ISOTROPIC_DONE"
 MEMBRANE_INSTALLED = "CTT_MEMBRANE_INSTALLED"
 MEMBRANE_DONE = "CTT_MEMBRANE_DONE"
+#: a bond broke: ``CTT_BOND_BROKEN step <n> atoms <id1> <id2> force <N>`` (membrane and grain bonds, LIGGGHTS)
 BOND_BROKEN = "CTT_BOND_BROKEN"
 #: wall-clock stamps at stage boundaries (YADE; bench/bench_membrane.py)
 CLOCK = "CTT_CLOCK"
@@ -98,11 +105,12 @@ def as_data() -> dict[str, Any]:
     """The contract as plain data, for a driver that cannot import ctt (YADE's Python)."""
     return {
         "files": {"table_isotropic": TABLE_ISOTROPIC, "table_shear": TABLE_SHEAR, "table_membrane": TABLE_MEMBRANE,
+                  "table_bonds": TABLE_BONDS,
                   "contact_forces": CONTACT_FORCES_DUMP, "contacts": CONTACTS_DUMP, "particles": PARTICLES_DUMP,
                   "generated": GENERATED_DUMP, "isotropic": ISOTROPIC_DUMP, "membrane": MEMBRANE_DUMP,
                   "membrane_installed": MEMBRANE_INSTALLED_DUMP},
         "raw_columns": RAW_COLUMNS, "periodic_raw_columns": PERIODIC_RAW_COLUMNS,
-        "membrane_table_columns": MEMBRANE_TABLE_COLUMNS,
+        "membrane_table_columns": MEMBRANE_TABLE_COLUMNS, "bond_table_columns": BOND_TABLE_COLUMNS,
         "membrane_measured_columns": MEMBRANE_MEASURED_COLUMNS,
         "state_columns": STATE_COLUMNS, "particle_columns": PARTICLE_COLUMNS,
         "contact_columns": CONTACT_COLUMNS, "force_columns": FORCE_COLUMNS,

@@ -4,9 +4,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import Optional
 
 import numpy as np
 
+from orchestrator.plan.bonds import BondSet, find_bonds
 from orchestrator.plan.packing import PackingError, place_random, place_random_periodic, read_packing_csv
 from orchestrator.plan.build import Plan, make_plan
 from orchestrator.spec.model import Spec
@@ -22,6 +24,8 @@ class PreparedPacking:
     diameter: np.ndarray
     type_id: np.ndarray
     scale: float
+    #: the bonds between touching grains (spec contact.bond), None without
+    bonds: Optional[BondSet] = None
 
 
 def prepare(spec: Spec) -> tuple[Plan, PreparedPacking]:
@@ -39,7 +43,15 @@ def prepare(spec: Spec) -> tuple[Plan, PreparedPacking]:
         counts = [int((diameters == d).sum()) for d in classes]
         plan = make_plan(spec, list(zip(classes, counts)))
         type_id = np.searchsorted(np.array(classes), diameters) + 1
-        return plan, PreparedPacking(frame[["x", "y", "z"]].to_numpy(), diameters, type_id, 1.0)
+        xyz = frame[["x", "y", "z"]].to_numpy()
+        bonds = None
+        if spec.contact.bond is not None:
+            cell = (spec.sample.lateral_size, spec.sample.lateral_size, spec.sample.height) if periodic else None
+            bonds = find_bonds(xyz, diameters, spec.contact.bond, cell)
+            if bonds.count == 0:
+                raise PackingError(f"{generation.file}: no two grains touch within contact.bond.contact_gap = "
+                                   f"{spec.contact.bond.contact_gap:g} (bonds need a consolidated packing)")
+        return plan, PreparedPacking(xyz, diameters, type_id, 1.0, bonds)
 
     plan = make_plan(spec)
     sizes = tuple((t.diameter, t.count, t.type_id) for t in plan.sizes)

@@ -46,6 +46,8 @@ PLOT = "plot.png"
 #: with a membrane: its own table per shear row, and its radius profiles
 MEMBRANE_CSV = "membrane.csv"
 MEMBRANE_PROFILE_CSV = "membrane_profile.csv"
+#: bonded runs: the bonds intact and broken per row of results.csv (orchestrator.parse.bonds)
+BONDS_CSV = "bonds.csv"
 RESERVE = ".reserve"
 RESERVE_BYTES = 256 * 1024  # room for the last status writes of a run on a full disk
 _TEXT_FLAGS = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_CLOEXEC", 0)

@@ -167,6 +167,34 @@ class WallContact(Strict):
                                    "contact.wall.friction. With engine yade absent or equal to it.", DIMENSIONLESS)] = None
 
 
+class Bond(Strict):
+    """Bonds between grains (cemented samples, seed 003's contact bonds): a linear normal spring
+    between the centres of two grains that touch in the packing file, installed at their distance
+    there (no force at installation) and acting in parallel with the contact law; it breaks for
+    good when the pair's tension exceeds ``normal_strength`` (and, YADE, when the shear force
+    exceeds ``shear_strength`` plus friction). docs/method.md (bonded grains) gives the model and
+    what each engine lacks."""
+
+    install: Annotated[Literal["packing"],
+                       doc("When the bonds are made: 'packing', at the start of the run, between the grains "
+                           "of the packing file (sample.generation.method 'file') whose gap is at most "
+                           "contact_gap (the file should be a consolidated packing).", None)] = "packing"
+    normal_stiffness: Annotated[Stiffness, doc("Normal stiffness k_b of a bond, in parallel with the contact's "
+                                               "kn (LIGGGHTS: a harmonic bond of K = k_b/2).", "N/m")]
+    normal_strength: Annotated[Positive, doc("Tensile strength of a bond: it breaks when the pair's normal "
+                                             "force is a tension above this (seed 003's contact-bond strength).",
+                                             "N")]
+    shear_strength: Annotated[Optional[Positive],
+                              doc("Cohesive part of a bond's shear strength: it breaks when the shear force "
+                                  "exceeds this plus μ times the normal force. Required with engine yade "
+                                  "(CohFrictPhys), refused with liggghts (harmonic bonds have no shear part).",
+                                  "N")] = None
+    contact_gap: Annotated[float, Field(ge=0, le=0.05),
+                           doc("Pairs whose centre distance is at most (1 + contact_gap)(r1 + r2) in the "
+                               "packing file are bonded (packing files round the centres).",
+                               DIMENSIONLESS)] = 1.0e-3
+
+
 class Contact(Strict):
     """Grain-grain contact law."""
 
@@ -198,6 +226,8 @@ class Contact(Strict):
                                     "equivalent model).", DIMENSIONLESS)] = None
     wall: Annotated[WallContact, doc("Grain–wall contacts (the platens and the lateral wall).",
                                      None)] = WallContact()
+    bond: Annotated[Optional[Bond], doc("Bonds between the grains of the packing file that touch (cemented "
+                                        "samples); absent: none. Needs law 'linear'.", None)] = None
 
     @model_validator(mode="after")
     def _check(self) -> "Contact":
@@ -529,4 +559,14 @@ class Spec(Strict):
         if self.boundary.type == "membrane":
             if self.contact.law != "linear":
                 fail("contact.law", self.contact.law, "'linear' with the membrane boundary")
+        if self.contact.bond is not None:
+            if self.contact.law != "linear":
+                fail("contact.law", self.contact.law, "'linear' with contact.bond (the bond adds a linear "
+                     "spring to the contact's)")
+            if not from_file:
+                fail("sample.generation.method", self.sample.generation.method, "'file' with contact.bond "
+                     "install 'packing' (the bonds join the grains of the packing file that touch)")
+            if self.boundary.type == "membrane":
+                fail("contact.bond", "membrane", "a boundary other than 'membrane' (the membrane's own bonds "
+                     "and the grains' are not combined yet)")
         return self

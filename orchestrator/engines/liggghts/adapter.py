@@ -4,13 +4,16 @@ from __future__ import annotations
 
 import os
 import shutil
-from typing import Any, Optional
+from typing import TYPE_CHECKING, Any, Optional
 
 from orchestrator.core.errors import SolverNotFound
 from orchestrator.engines import contract
-from orchestrator.engines.base import Engine, SolverCommand
+from orchestrator.engines.base import Engine, Refusal, SolverCommand
 from orchestrator.engines.liggghts import render
 from orchestrator.engines.liggghts.context import DUMP_COLUMNS
+
+if TYPE_CHECKING:
+    from orchestrator.spec.model import Spec
 
 #: Open MPI settings for a single-process run: no helper daemon, and only the self transport (one
 #: process talks to nobody). Open MPI's default start probes the machine's hardware and network
@@ -38,6 +41,16 @@ class Liggghts(Engine):
     def render(self, spec_dict: dict[str, Any], plan: Any, packing: Any, spec_hash: str,
                membrane: Any = None) -> dict[str, str]:
         return render.render(spec_dict, plan, packing, spec_hash, membrane)
+
+    def refusals(self, spec: "Spec") -> list[Refusal]:
+        """What Debian's LIGGGHTS 3.8 cannot represent: a bond's shear part (its only bonds are
+        harmonic, a normal spring)."""
+        bond = spec.contact.bond
+        if bond is not None and bond.shear_strength is not None:
+            return [Refusal("contact.bond.shear_strength", bond.shear_strength,
+                            "absent with engine liggghts (Debian's LIGGGHTS 3.8 has only harmonic bonds: a normal "
+                            "spring with no shear part; engine yade has one)")]
+        return []
 
     def command(self, np: int = 1, deck: Optional[str] = None) -> SolverCommand:
         """`liggghts -in deck`, under mpirun when np > 1; stdout line-buffered so errors survive."""

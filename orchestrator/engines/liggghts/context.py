@@ -19,7 +19,9 @@ from orchestrator.control.membrane import pressure_coefficient
 from orchestrator.core.templating import num
 from orchestrator.engines import contract
 from orchestrator.plan.build import Plan
+from orchestrator.plan.bonds import BondSet
 from orchestrator.plan.membrane import MembraneSetup
+from orchestrator.engines.liggghts.bonds import bond_deck
 
 #: LIGGGHTS' largest Young's modulus in SI units without ``hard_particles yes`` (Pa).
 HARD_PARTICLE_MODULUS = 1.0e9
@@ -43,7 +45,7 @@ MEMBRANE_TABLE_VARIABLES = {"step": "tstep", "axial_force": "maxial", "intact_bo
 #: rename them: their names in the output contract (Engine.dump_columns)
 DUMP_COLUMNS = {f"c_pgs[{i}]": name for i, name in enumerate(contract.CONTACT_COLUMNS, start=1)}
 #: The input files the deck reads (written by orchestrator.engines.liggghts.render).
-INPUTS = {"data": "particles.data", "bottom_mesh": "bot.stl", "top_mesh": "top.stl"}
+INPUTS = {"data": "particles.data", "bottom_mesh": "bot.stl", "top_mesh": "top.stl", "bond_coeffs": "bond_coeffs.in"}
 
 
 def clamp(expr: str, cap: float) -> str:
@@ -182,7 +184,7 @@ def _shear(plan: Plan) -> dict[str, Any]:
 
 
 def deck_context(spec_dict: dict[str, Any], plan: Plan, n_grains: int, spec_hash: str,
-                 membrane: Optional[MembraneSetup] = None) -> dict[str, Any]:
+                 membrane: Optional[MembraneSetup] = None, bonds: Optional[BondSet] = None) -> dict[str, Any]:
     """Everything ``templates/liggghts/in.triaxial.j2`` formats."""
     contact = spec_dict["contact"]
     model, model_args = _model(contact["law"])
@@ -199,7 +201,7 @@ def deck_context(spec_dict: dict[str, Any], plan: Plan, n_grains: int, spec_hash
     return {
         "name": spec_dict["name"], "spec_hash": spec_hash, "plan": plan,
         **_contact_types(spec_dict, plan, membrane),
-        "membrane": membrane_context,
+        "membrane": membrane_context, "bonds": bond_deck(bonds),
         "grains": "grains" if membrane is not None else "all", "law": contact["law"], "model": model,
         "model_args": model_args, "rolling": rolling, "rolling_args": " rolling_friction epsd2" if rolling else "",
         "generation": spec_dict["sample"]["generation"]["method"],

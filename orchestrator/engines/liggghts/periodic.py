@@ -9,13 +9,15 @@ these expressions against the Python rule.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Optional
 
 from orchestrator.control import cell, schedule
 from orchestrator.core.templating import num
 from orchestrator.engines import contract
 from orchestrator.engines.liggghts.context import (INPUTS, SAMPLE_EVERY, _contact_types, _growth, _model, clamp,
                                                     engine_columns, print_line)
+from orchestrator.engines.liggghts.bonds import bond_deck
+from orchestrator.plan.bonds import BondSet
 from orchestrator.plan.build import Plan
 
 #: The deck's variable for each periodic raw table column (contract.PERIODIC_RAW_COLUMNS).
@@ -40,7 +42,8 @@ def servo_expressions(plan: Plan) -> dict[str, dict[str, str]]:
     return out
 
 
-def periodic_context(spec_dict: dict[str, Any], plan: Plan, n_grains: int, spec_hash: str) -> dict[str, Any]:
+def periodic_context(spec_dict: dict[str, Any], plan: Plan, n_grains: int, spec_hash: str,
+                     bonds: Optional[BondSet] = None) -> dict[str, Any]:
     """Everything ``templates/liggghts/in.periodic.j2`` formats."""
     contact = spec_dict["contact"]
     model, model_args = _model(contact["law"])
@@ -54,7 +57,7 @@ def periodic_context(spec_dict: dict[str, Any], plan: Plan, n_grains: int, spec_
               for p in plan.shear_phases]
     return {
         "name": spec_dict["name"], "spec_hash": spec_hash, "plan": plan,
-        **_contact_types(spec_dict, plan, None),
+        **_contact_types(spec_dict, plan, None), "bonds": bond_deck(bonds),
         "law": contact["law"], "model": model, "model_args": model_args, "rolling": rolling,
         "rolling_args": " rolling_friction epsd2" if rolling else "",
         "generation": spec_dict["sample"]["generation"]["method"],

@@ -50,6 +50,13 @@ class Yade(Engine):
             out.append(Refusal("contact.rolling_friction", contact.rolling_friction,
                                "0 or absent with engine yade (ViscElPhys has no equivalent of LIGGGHTS' epsd2 "
                                "rolling model)"))
+        if contact.bond is not None and spec.boundary.type == "periodic":
+            out.append(Refusal("contact.bond", "periodic", "a cylindrical boundary with engine yade (bonds across "
+                               "the periodic cell's faces are not mapped yet; engine liggghts has them)"))
+        if contact.bond is not None and contact.bond.shear_strength is None:
+            out.append(Refusal("contact.bond.shear_strength", None,
+                               "a force in N with engine yade (CohFrictPhys bonds carry shear up to their shear "
+                               "strength plus friction)"))
         if contact.law == "linear":
             for key in ("kn", "ks"):
                 grain = getattr(contact, key)

@@ -26,7 +26,7 @@ if __name__ == "__main__":  # yade -x triaxial.py: the control rules are files o
     sys.path.insert(0, os.path.dirname(os.path.abspath(sys.argv[0])))
 
 from yade import (  # noqa: E402  (O and the classes are builtins under `yade -x`; imported for clarity)
-    Bo1_Box_Aabb, Bo1_Sphere_Aabb, Bo1_Wall_Aabb, CohFrictMat, ForceResetter, FrictMat, Ig2_Box_Sphere_ScGeom,
+    Bo1_Box_Aabb, Bo1_Sphere_Aabb, Bo1_Wall_Aabb, CohFrictMat, CohFrictPhys, ForceResetter, FrictMat, Ig2_Box_Sphere_ScGeom,
     Ig2_Sphere_Sphere_ScGeom, Ig2_Sphere_Sphere_ScGeom6D, Ig2_Wall_Sphere_ScGeom, InsertionSortCollider,
     InteractionLoop, Ip2_CohFrictMat_CohFrictMat_CohFrictPhys, Ip2_FrictMat_FrictMat_FrictPhys,
     Ip2_FrictMat_FrictMat_MindlinPhys, Ip2_ViscElMat_ViscElMat_ViscElPhys, Law2_ScGeom6D_CohFrictPhys_CohesionMoment,
@@ -60,7 +60,7 @@ def say(text):
 def setup(path=PARAMS):
     """Read the parameters and build the scene (module globals, used by the functions below)."""
     global P, C, FILES, DT, N, CONTROL, SAMPLE, SIGMA3, PANELS, FACTOR, THICK
-    global MATS, BOTTOM, TOP, PANEL_IDS, NORMALS, IP2, NEWTON, SAMPLER, LAME, MEMBRANE
+    global MATS, BOTTOM, TOP, PANEL_IDS, NORMALS, IP2, NEWTON, SAMPLER, LAME, MEMBRANE, BONDS
     with open(path) as handle:
         P = json.load(handle)
     C = P["contract"]
@@ -83,6 +83,7 @@ def setup(path=PARAMS):
         SAMPLER = Sampler()
     LAME = LameWall()
     MEMBRANE = MembraneBoundary()
+    BONDS = GrainBonds()
 
 
 def contact_law():
@@ -131,6 +132,9 @@ def build():
         normals.append(n)
     ip2s, laws = [ip2], [law]
     sphere_geom = Ig2_Sphere_Sphere_ScGeom()
+    if P["bonds"]:  # bonded grain pairs: CohFrictPhys set by GrainBonds.install (no Ip2 makes them)
+        sphere_geom = Ig2_Sphere_Sphere_ScGeom6D()
+        laws += [Law2_ScGeom6D_CohFrictPhys_CohesionMoment()]
     if M:  # bonded membrane spheres (CohFrictPhys, no moments) and frictionless grain-membrane contacts
         sphere_geom = Ig2_Sphere_Sphere_ScGeom6D()
         ip2s += [Ip2_CohFrictMat_CohFrictMat_CohFrictPhys(), Ip2_FrictMat_FrictMat_FrictPhys()]
@@ -425,6 +429,69 @@ class MembraneBoundary(object):
             if inter.isReal and not inter.phys.cohesionBroken:
                 count += 1
         return count
+
+
+class GrainBonds(object):
+    """The bonds between grains (params "bonds", orchestrator.plan.bonds; docs/method.md, bonded
+    grains). A bond is a normal spring k_b at the pair's installed distance, in parallel with the
+    contact: the pair's interaction gets a CohFrictPhys of kn = kn_c + k_b whose zero-force
+    penetration unp = k_b d0 / (kn_c + k_b) (d0 the installed overlap) makes
+    F = kn_c d + k_b (d - d0), the contact's force at installation. It breaks (YADE's fragile
+    cohesion) when the pair's tension exceeds normal_strength (the interaction is erased: a new
+    contact, if any, is the contact law's again) or its shear force exceeds shear_strength plus
+    friction (YADE keeps the interaction as a broken cohesive one; check() erases it, so the
+    contact law takes the pair over from the next step)."""
+
+    INTACT, TENSION, SHEAR = 0, 1, 2
+
+    def __init__(self):
+        B = P["bonds"]
+        self.pairs = [(int(i), int(j)) for i, j in B["pairs"]] if B else []
+        self.state = [self.INTACT] * len(self.pairs)
+        self.bonded_kn = [0.0] * len(self.pairs)
+        self.handle = None
+
+    def install(self):
+        B = P["bonds"]
+        kb = B["normal_stiffness"]
+        for k, (i, j) in enumerate(self.pairs):
+            inter = utils.createInteraction(i, j)  # the contact law's physics (Ip2 of the grains)
+            contact = inter.phys
+            kn = contact.kn + kb
+            inter.phys = CohFrictPhys(
+                kn=kn, ks=contact.ks, tangensOfFrictionAngle=contact.tangensOfFrictionAngle,
+                normalAdhesion=B["normal_strength"], shearAdhesion=B["shear_strength"], cohesionBroken=False,
+                fragile=True, momentRotationLaw=False, unp=kb * inter.geom.penetrationDepth / kn)
+            self.bonded_kn[k] = kn
+        self.handle = open(FILES["table_bonds"], "w", buffering=1)
+        self.handle.write(" ".join(C["bond_table_columns"]) + "\n")
+        say("CTT_YADE bonds installed %d" % len(self.pairs))
+
+    def check(self):
+        """Classify the bonds broken since the last check (once per control interval)."""
+        for k, (i, j) in enumerate(self.pairs):
+            if self.state[k] != self.INTACT:
+                continue
+            try:
+                inter = O.interactions[i, j]
+            except IndexError:
+                inter = None
+            if inter is None or not inter.isReal or type(inter.phys).__name__ != "CohFrictPhys" \
+                    or inter.phys.kn != self.bonded_kn[k]:
+                self.state[k] = self.TENSION  # erased by the law (or a new contact since)
+            elif inter.phys.cohesionBroken:
+                self.state[k] = self.SHEAR
+                O.interactions.erase(i, j)
+
+    def row(self):
+        if self.handle is None:
+            return
+        counts = [self.state.count(s) for s in (self.INTACT, self.TENSION, self.SHEAR)]
+        self.handle.write("%d %d %d %d\n" % (O.iter, counts[0], counts[1], counts[2]))
+
+    def close(self):
+        if self.handle is not None:
+            self.handle.close()
 
 
 # ---------------------------------------------------------------- periodic cell
@@ -754,6 +821,8 @@ def generation():
         NEWTON.gravity = Vector3(0, 0, -9.81)
     run_chunk(P["settle_steps"])
     NEWTON.gravity = Vector3(0, 0, 0)
+    if BONDS.pairs:
+        BONDS.check()
     if P["approach_steps"]:
         # the top platen comes down onto the deposit: to the highest centre plus approach_clearance
         top_centre = max(O.bodies[i].state.pos[2] for i in range(N))
@@ -774,8 +843,11 @@ def isotropic():
     converged = False
     for chunk in schedule.stage_chunks(P["iso_max_chunks"], CONTROL):
         run_chunk(chunk)
+        if BONDS.pairs:
+            BONDS.check()
         if schedule.due(O.iter, P["output_steps"]):
             table.row()
+            BONDS.row()
         if stop.isotropic_done(SAMPLER.mean(SAMPLER.top), SAMPLER.mean(SAMPLER.bot), SAMPLER.mean(SAMPLER.rad),
                                SIGMA3, P["iso_tolerance"], unbalanced_estimate, P["iso_max_unbalanced"]):
             converged = True
@@ -843,6 +915,7 @@ def shear():
     def outputs(start=False):
         if start or schedule.due(O.iter, P["output_steps"]):
             table.row()
+            BONDS.row()
             write_contacts(forces, full=False)
             if membrane_dump:
                 write_membrane(membrane_dump)
@@ -857,6 +930,8 @@ def shear():
         set_platen_velocity(v_top, v_bottom)
         for _ in range(chunks):
             run_chunk(CONTROL)
+            if BONDS.pairs:
+                BONDS.check()
             outputs()
             if MEMBRANE.ids:
                 MEMBRANE.update()
@@ -866,12 +941,15 @@ def shear():
         if handle:
             handle.close()
     table.close()
+    BONDS.close()
     say("%s steps %d" % (C["markers"]["done"], O.iter))
 
 
 def main(path=PARAMS):
     setup(path)
     say("CTT_YADE %s (%s): %d grains, dt %.6g s" % (P["name"], P["spec_hash"], N, DT))
+    if BONDS.pairs:
+        BONDS.install()
     generation()
     if P["periodic"]:
         cell_shear(cell_isotropic())

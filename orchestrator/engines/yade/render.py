@@ -49,6 +49,7 @@ from orchestrator import control
 from orchestrator.control import schedule
 from orchestrator.engines import contract
 from orchestrator.engines.base import MappingError
+from orchestrator.plan.bonds import BONDS_JSON, BondSet
 from orchestrator.plan.membrane import MEMBRANE_JSON, MembraneSetup
 from orchestrator.plan.build import Plan
 from orchestrator.plan.prepare import PreparedPacking
@@ -229,6 +230,7 @@ def params(spec_dict: dict[str, Any], plan: Plan, packing: PreparedPacking, spec
         "periodic": plan.boundary == "periodic", "cell": plan.box[1::2],
         "cell_gain": plan.cell_gain, "cell_integral": plan.cell_integral, "cell_max_rate": plan.cell_max_rate,
         "membrane": membrane_params(membrane, plan),
+        "bonds": bond_params(packing.bonds),
         "frictvisco": frictvisco_params(spec_dict, plan) if plan.boundary == "periodic" and law == "linear" else None,
         "contract": contract.as_data(),
     }
@@ -254,6 +256,16 @@ def frictvisco_params(spec_dict: dict[str, Any], plan: Plan) -> dict[str, Any]:
             kn.append([i, j, k])
             kratio.append([i, j, plan.kt[i * n + j] / k])
     return {"kn": kn, "kratio": kratio, "betan": Damping(**spec_dict["contact"]["damping"]).critical_ratio()}
+
+
+def bond_params(bonds: BondSet | None) -> dict[str, Any] | None:
+    """The bonds between grains for the driver (None without): the pairs (0-based body ids),
+    each pair's installed overlap (m, r1 + r2 - distance) and the bond's constants."""
+    if bonds is None:
+        return None
+    return {"pairs": bonds.pairs.tolist(), "overlap": bonds.overlap.tolist(),
+            "normal_stiffness": bonds.normal_stiffness, "normal_strength": bonds.normal_strength,
+            "shear_strength": bonds.shear_strength}
 
 
 def membrane_params(setup: MembraneSetup | None, plan: Plan) -> dict[str, Any] | None:
@@ -287,6 +299,8 @@ def render(spec_dict: dict[str, Any], plan: Plan, packing: PreparedPacking, spec
     }
     if membrane is not None:
         files[MEMBRANE_JSON] = json.dumps(membrane.to_json()) + "\n"
+    if packing.bonds is not None:
+        files[BONDS_JSON] = json.dumps(packing.bonds.to_json()) + "\n"
     return files
 
 
