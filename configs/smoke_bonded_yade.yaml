@@ -51,3 +51,7 @@ stages:
     inertia_number: 0.001
     output_interval: 0.0005
     snapshot_interval: 0.01
+    # E and nu from a load-unload cycle (seed 003 Eqs. 1-2), before the peak
+    unload_reload:
+      at_axial_strain: 0.004
+      amplitude: 0.002

@@ -92,6 +92,7 @@ def summarize_run(run: RunDir, outputs: Outputs, stdout: Optional[str] = None) -
     if "error" in summary:
         raise _no_shear(run)
     summary.update(analysis.completion(outputs.table, target_strain(run), shear_done(run, stdout)))
+    summary.update(unload_reload_summary(outputs.table))
     if outputs.membrane is not None:
         summary.update(membrane_summary(outputs.membrane, summary))
     if outputs.bonds is not None:
@@ -99,6 +100,21 @@ def summarize_run(run: RunDir, outputs: Outputs, stdout: Optional[str] = None) -
 
         summary.update(bond_summary(outputs.bonds, outputs.bonds_installed))
     return summary
+
+
+def unload_reload_summary(table: pd.DataFrame) -> dict[str, Any]:
+    """E and ν of the shear stage's unload–reload loop (seed 003 Eqs. 1–2, with the sign of Eq. 2
+    corrected: orchestrator.analysis.elastic): the secant over the loop's top and bottom, and the
+    least-squares slopes over both branches; nothing without a loop."""
+    from orchestrator.analysis.elastic import unload_reload
+
+    loop = unload_reload(table)
+    if loop is None:
+        return {}
+    return {"ur_youngs_modulus_secant": loop.youngs_modulus_secant, "ur_poisson_ratio_secant": loop.poisson_ratio_secant,
+            "ur_youngs_modulus_combined": loop.youngs_modulus_combined,
+            "ur_poisson_ratio_combined": loop.poisson_ratio_combined,
+            "ur_eps_a_top": loop.eps_a_top, "ur_eps_a_bottom": loop.eps_a_bottom, "ur_closed": loop.closed}
 
 
 def write_results(run: RunDir, outputs: Outputs, summary: dict[str, Any]) -> None:
