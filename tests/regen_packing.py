@@ -20,10 +20,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-import pandas as pd  # noqa: E402
-
 from orchestrator.api import run_spec  # noqa: E402
 from orchestrator.parse.dumps import read_dump  # noqa: E402
+from orchestrator.parse.packing_export import export_packing  # noqa: E402
 
 PACKINGS = ROOT / "configs" / "packings"
 #: spec -> (packing file, number format, the dump it records): a periodic cell's centres keep
@@ -31,20 +30,22 @@ PACKINGS = ROOT / "configs" / "packings"
 #: [0, side))
 RECORDED = {"smoke.yaml": ("smoke_packing.csv", "%.9g", "generated.dump"),
             "smoke_periodic.yaml": ("smoke_periodic_packing.csv", "%.17g", "generated.dump"),
-            "cross_engine.yaml": ("smoke_consolidated_packing.csv", "%.17g", "isotropic.dump")}
+            "cross_engine.yaml": ("smoke_consolidated_packing.csv", "%.17g", "isotropic.dump"),
+            "seed003_unbonded_smoke.yaml": ("seed003_smoke_consolidated_packing.csv", "%.17g", "isotropic.dump")}
 
 
 def record(spec: str, out: Path, float_format: str, dump: str) -> None:
     with tempfile.TemporaryDirectory() as runs:
         run = run_spec(ROOT / "configs" / spec, Path(runs), quiet=True, force=True)
-        grains = read_dump(run.path / dump)
         if dump == "isotropic.dump":
-            # the sample as its walls held it at sigma3: the bottom platen at z = 0; a spec that
-            # imports it sets sample.diameter and height to these walls, so that nothing is released
-            walls = pd.read_csv(run.path / "table_isotropic.txt", sep=r"\s+").iloc[-1]
-            grains["z"] -= walls["z_bottom"]
-            print(f"{out.name}: walls at sigma3: diameter {2 * walls['wall_radius']:.6g} m, height "
-                  f"{walls['z_top'] - walls['z_bottom']:.6g} m")
+            # the grains as their walls held them at sigma3 (ctt packing): a spec that imports them
+            # sets sample.diameter and height to those walls, so that nothing is released
+            packing = export_packing(run.path, "isotropic")
+            packing.grains.to_csv(out, index=False, float_format=float_format)
+            print(f"{out.name}: walls at sigma3: diameter {packing.diameter:.9g} m, height {packing.height:.9g} m")
+            print(f"wrote {out} ({len(packing.grains)} grains)")
+            return
+        grains = read_dump(run.path / dump)
     grains = grains.sort_values("id")
     frame = grains[["x", "y", "z"]].copy()
     frame["diameter"] = 2 * grains["radius"]

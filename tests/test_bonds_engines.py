@@ -14,6 +14,7 @@ import math
 import os
 import re
 import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -262,3 +263,25 @@ def test_e_and_nu_of_the_load_unload_cycle_are_reported(bonded_pair):
     assert s["ur_youngs_modulus_secant"] > s["youngs_modulus_initial"] > 0
     assert 0.0 < s["ur_poisson_ratio_secant"] < 0.5
     assert math.isfinite(s["ur_youngs_modulus_combined"])
+
+
+def test_ctt_packing_writes_a_run_s_consolidated_grains_with_their_walls(bonded_pair, tmp_path):
+    """ctt packing: the unbonded run's grains at the end of its isotropic stage, the bottom platen
+    at z = 0, and the walls that held them (which a spec that imports them takes)."""
+    run = Path(bonded_pair["unbonded"]["path"])
+    out = tmp_path / "consolidated.csv"
+    done = subprocess.run(["ctt", "packing", str(run), "--out", str(out)], capture_output=True, text=True,
+                          env={**os.environ, "PATH": f"{Path(sys.executable).parent}:{os.environ['PATH']}"})
+    assert done.returncode == 0, done.stderr
+    grains = pd.read_csv(out)
+    started = pd.read_csv(ROOT / "configs" / "packings" / "smoke_consolidated_packing.csv")
+    assert len(grains) == len(started) and np.allclose(np.sort(grains["diameter"]), np.sort(started["diameter"]))
+    diameter, height = (float(v) for v in re.search(r"sample.diameter: (\S+), sample.height: (\S+) ",
+                                                     done.stdout).groups())
+    shear = pd.read_csv(run / "results.csv").query("stage == 'shear'").iloc[0]
+    assert diameter == pytest.approx(2 * shear["wall_radius"], rel=1e-6)
+    assert height == pytest.approx(shear["height"], rel=1e-6)
+    # every grain inside the walls, give or take its overlap with them at sigma3
+    r = np.hypot(grains["x"], grains["y"]) + grains["diameter"] / 2
+    assert r.max() < diameter / 2 + 0.02 * grains["diameter"].max()
+    assert (grains["z"] - grains["diameter"] / 2).min() > -0.02 * grains["diameter"].max()

@@ -1,4 +1,4 @@
-"""Command line: ctt validate | render | run | series | report | compare | summarize | synth | diagnose."""
+"""Command line: ctt validate | render | run | series | report | packing | compare | summarize | synth | diagnose."""
 
 from __future__ import annotations
 
@@ -58,6 +58,23 @@ def _cmd_render(args: argparse.Namespace) -> int:
     return 0
 
 
+def _figure(value: object, scale: float, digits: int, unit: str) -> str:
+    """A summary number for the terminal; 'n/a' where the summary could not compute it (null)."""
+    if not isinstance(value, (int, float)) or value != value:
+        return "n/a"
+    return f"{value / scale:.{digits}f}{unit}"
+
+
+def _headline(summary: dict, modulus: bool = True) -> str:
+    """peak q, where, φ_peak (and E_initial): a test that lost its stresses shows n/a, not a crash."""
+    line = (f"peak q = {_figure(summary.get('peak_q'), 1e3, 1, ' kPa')} at εa = "
+            f"{_figure(summary.get('eps_a_at_peak'), 0.01, 2, ' %')}, "
+            f"φ_peak = {_figure(summary.get('friction_angle_peak_deg'), 1, 1, '°')}")
+    if modulus:
+        line += f", E_initial = {_figure(summary.get('youngs_modulus_initial'), 1e6, 1, ' MPa')}"
+    return line
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
     from orchestrator.api import run_spec
     from orchestrator.run.rundir import PLOT, SUMMARY
@@ -68,9 +85,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
                        np=args.np, timeout=args.timeout)
         summary, status = run.summary(), run.read_status()
         print(f"run directory: {run.path} ({status.get('engine')}, {status.get('solver_version')})")
-        print(f"  peak q = {summary['peak_q'] / 1e3:.1f} kPa at εa = {100 * summary['eps_a_at_peak']:.2f} %, "
-              f"φ_peak = {summary['friction_angle_peak_deg']:.1f}°, "
-              f"E_initial = {summary['youngs_modulus_initial'] / 1e6:.1f} MPa")
+        print(f"  {_headline(summary)}")
         print(f"  summary: {run.path / SUMMARY}")
         print(f"  plot:    {run.path / PLOT}")
         for warning in status.get("warnings") or []:
@@ -112,6 +127,21 @@ def _cmd_summarize(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_packing(args: argparse.Namespace) -> int:
+    from orchestrator.parse.packing_export import export_packing
+
+    packing = export_packing(Path(args.run_dir), args.stage)
+    out = Path(args.out)
+    try:
+        out.write_text(packing.csv())
+    except OSError as exc:
+        raise WriteFailed(f"{out}: cannot write: {exc.strerror or exc}") from None
+    print(f"wrote {out} ({len(packing.grains)} grains at the end of the {args.stage} stage)")
+    print(f"a spec that imports it: sample.diameter: {packing.diameter:.9g}, sample.height: {packing.height:.9g} "
+          "(the walls that held them), sample.generation: {method: file, file: ...}")
+    return 0
+
+
 def _cmd_compare(args: argparse.Namespace) -> int:
     from orchestrator.report.compare import build_report
 
@@ -119,8 +149,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     report = build_report([Path(d) for d in args.run_dirs], [Path(m) for m in args.measured or []], out)
     for run in report["runs"]:
         s = run["summary"]
-        print(f"{run['label']}: peak q = {s['peak_q'] / 1e3:.1f} kPa at εa = {100 * s['eps_a_at_peak']:.2f} %, "
-              f"φ_peak = {s['friction_angle_peak_deg']:.1f}°")
+        print(f"{run['label']}: {_headline(s, modulus=False)}")
     for m in report["misfit"]:
         rms = (f"RMS q = {m['rms_q'] / 1e3:.2f} kPa over {m['n_points']} points" if m["n_points"]
                else "no common strain range")
@@ -255,6 +284,12 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("summarize", help="(re)parse a run directory into results.csv, summary.json, plot.png")
     p.add_argument("run_dir", help="a run directory")
     p.set_defaults(func=_cmd_summarize)
+    p = sub.add_parser("packing", help="write a packing file of a run's grains (with the walls that held them)")
+    p.add_argument("run_dir", help="a run directory (boundary lame_wall)")
+    p.add_argument("--out", required=True, help="the CSV to write (x, y, z, diameter in m)")
+    p.add_argument("--stage", choices=["isotropic", "generated"], default="isotropic",
+                   help="the grains at the end of this stage (default: isotropic, a consolidated packing)")
+    p.set_defaults(func=_cmd_packing)
     p = sub.add_parser("compare", help="compare runs (and measured lab data) in an HTML report")
     p.add_argument("run_dirs", nargs="+", metavar="RUN_DIR", help="run directories; the first is the reference")
     p.add_argument("--measured", action="extend", nargs="+", metavar="FILE.csv",
