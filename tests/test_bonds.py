@@ -113,6 +113,14 @@ def test_each_engine_refuses_the_bond_parts_it_lacks_in_one_line_naming_itself(t
     assert "contact.bond.shear_strength" in str(err.value) and "engine yade" in str(err.value)
 
 
+@pytest.mark.parametrize("key", ["bending_stiffness", "twisting_stiffness"])
+def test_liggghts_refuses_a_bond_moment(tmp_path, key):
+    bad = _variant(BONDED, tmp_path, lambda d: d["contact"]["bond"].update({key: 1.0e-3}))
+    with pytest.raises(SpecError) as err:
+        render_spec(load_spec(bad), str(bad))
+    assert f"contact.bond.{key} = 0.001" in str(err.value) and "engine liggghts" in str(err.value)
+
+
 def test_ctt_validate_refuses_a_liggghts_bond_with_a_shear_strength_before_any_run(tmp_path):
     bad = _variant(BONDED, tmp_path, lambda d: d["contact"]["bond"].update(shear_strength=1.0))
     done = subprocess.run([sys.executable, "-m", "orchestrator.cli", "run", str(bad), "--runs-dir",

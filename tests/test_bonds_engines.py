@@ -39,8 +39,9 @@ D, KN, KB, FN, FS = 0.002, 1.0e5, 1.0e5, 1.0, 1.0
 DT, SPEED, CHECK = 1.0e-7, 0.01, 100  # time step (s), pull speed (m/s), steps between break checks
 
 
-def _bond(overlap: float = 0.0, shear: float | None = None) -> BondSet:
-    return BondSet(np.array([[0, 1]]), np.array([D - overlap]), np.array([overlap]), KB, FN, shear)
+def _bond(overlap: float = 0.0, shear: float | None = None, bending: float | None = None,
+          twisting: float | None = None) -> BondSet:
+    return BondSet(np.array([[0, 1]]), np.array([D - overlap]), np.array([overlap]), KB, FN, shear, bending, twisting)
 
 
 PULL_DECK = """{% import "liggghts/_bonds.j2" as bond with context %}
@@ -150,6 +151,7 @@ O.dt = cfg["dt"]
 bonds = d.GrainBonds()
 bonds.install()
 O.bodies[1].state.vel = Vector3(*cfg["velocity"])
+O.bodies[1].state.angVel = Vector3(*cfg.get("angular_velocity", (0.0, 0.0, 0.0)))
 most_tension = most_shear = 0.0
 steps = 0
 while bonds.state[0] == bonds.INTACT and steps < cfg["max_steps"]:
@@ -166,21 +168,28 @@ while bonds.state[0] == bonds.INTACT and steps < cfg["max_steps"]:
         bonds.check()
 bonds.check()
 bonds.row()
+moments = [0.0, 0.0]
+try:
+    i = O.interactions[0, 1]
+    moments = [i.phys.moment_bending.norm(), i.phys.moment_twist.norm()]
+except (IndexError, AttributeError):
+    pass
 print("RESULT " + json.dumps({"state": bonds.state[0], "steps": steps, "tension": most_tension,
-                              "shear": most_shear}))
+                              "shear": most_shear, "bending": moments[0], "twisting": moments[1]}))
 sys.stdout.flush()
 os._exit(0)
 """
 
 
-def _yade_pair(folder: Path, bonds: BondSet, velocity: tuple[float, float, float], max_steps: int) -> dict:
+def _yade_pair(folder: Path, bonds: BondSet, velocity: tuple[float, float, float], max_steps: int,
+               angular_velocity: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> dict:
     for name, text in yade_render.package_copies().items():
         (folder / name).write_text(text)
     (folder / "triaxial.py").write_text(yade_render.DRIVER.read_text())
     (folder / "pair.json").write_text(json.dumps({
         "bonds": yade_render.bond_params(bonds), "contract": contract.as_data(), "diameter": D, "kn": KN,
         "overlap": float(bonds.overlap[0]), "dt": DT, "velocity": velocity, "max_steps": max_steps,
-        "check": 1}))
+        "check": 1, "angular_velocity": angular_velocity}))
     (folder / "pair.py").write_text(YADE_PAIR)
     env = {**os.environ, "OMP_NUM_THREADS": "1"}
     done = subprocess.run(["yade", "-n", "-x", "pair.py"], cwd=folder, capture_output=True, text=True,
@@ -210,6 +219,23 @@ def test_yade_bond_sheared_breaks_at_its_shear_strength(tmp_path):
     assert result["state"] == 2  # broken in shear
     assert result["shear"] == pytest.approx(FS, rel=0.01)
     assert result["tension"] < 0.05 * FN
+
+
+@needs_yade
+@pytest.mark.parametrize("axis, key", [((0.0, 0.0, 1.0), "bending"), ((1.0, 0.0, 0.0), "twisting")])
+def test_yade_bond_resists_a_relative_rotation_with_its_moment_stiffness(tmp_path, axis, key):
+    """Grain 2 turns at ω for n steps about an axis in the contact plane (bending) or along the
+    line of centres (twisting): the bond's moment is k θ, θ = ω n dt (give or take one step),
+    while the bond holds."""
+    kr, kt, omega, steps = 1.0e-3, 2.0e-3, 1.0, 1000
+    result = _yade_pair(tmp_path, _bond(0.0, 10 * FS, bending=kr, twisting=kt), (0.0, 0.0, 0.0), steps,
+                        tuple(omega * a for a in axis))
+    assert result["state"] == 0 and result["steps"] == steps
+    stiffness = kr if key == "bending" else kt
+    # the first step's rotation comes before the bond's moment law first sees the pair
+    assert stiffness * omega * (steps - 1) * DT * (1 - 1e-9) <= result[key] <= stiffness * omega * steps * DT
+    other = "twisting" if key == "bending" else "bending"
+    assert result[other] < 1e-3 * result[key]
 
 
 # ---------------------------------------------------------------- the bonded smoke sample

@@ -30,6 +30,9 @@ class BondSet:
     normal_stiffness: float
     normal_strength: float
     shear_strength: Optional[float]
+    #: the bond's moments (N·m/rad; None: none)
+    bending_stiffness: Optional[float] = None
+    twisting_stiffness: Optional[float] = None
 
     @property
     def count(self) -> int:
@@ -38,6 +41,7 @@ class BondSet:
     def to_json(self) -> dict[str, Any]:
         return {"count": self.count, "normal_stiffness": self.normal_stiffness,
                 "normal_strength": self.normal_strength, "shear_strength": self.shear_strength,
+                "bending_stiffness": self.bending_stiffness, "twisting_stiffness": self.twisting_stiffness,
                 "pairs": self.pairs.tolist(), "distance": self.distance.tolist(), "overlap": self.overlap.tolist()}
 
 
@@ -73,5 +77,8 @@ def find_bonds(xyz: np.ndarray, diameter: np.ndarray, bond: Any,
     overlap = radius[pairs[:, 0]] + radius[pairs[:, 1]] - distance if len(pairs) else np.zeros(0)
     for array in (pairs, distance, overlap):
         array.flags.writeable = False
+    def optional(value: Any) -> Optional[float]:
+        return None if value is None else float(value)
+
     return BondSet(pairs, distance, overlap, float(bond.normal_stiffness), float(bond.normal_strength),
-                   None if bond.shear_strength is None else float(bond.shear_strength))
+                   optional(bond.shear_strength), optional(bond.bending_stiffness), optional(bond.twisting_stiffness))

@@ -189,6 +189,15 @@ class Bond(Strict):
                                   "exceeds this plus μ times the normal force. Required with engine yade "
                                   "(CohFrictPhys), refused with liggghts (harmonic bonds have no shear part).",
                                   "N")] = None
+    bending_stiffness: Annotated[Optional[Positive],
+                                 doc("Bending stiffness of a bond (seed 003's parallel-bond idea): a moment "
+                                     "-k_r θ against the pair's relative rotation about an axis in the contact "
+                                     "plane, elastic while the bond holds (it breaks on its forces only). Engine "
+                                     "yade only; absent: none.", "N·m/rad")] = None
+    twisting_stiffness: Annotated[Optional[Positive],
+                                  doc("Twisting stiffness of a bond: a moment -k_t θ against the pair's relative "
+                                      "rotation about the line of centres, elastic while the bond holds. Engine "
+                                      "yade only; absent: none.", "N·m/rad")] = None
     contact_gap: Annotated[float, Field(ge=0, le=0.05),
                            doc("Pairs whose centre distance is at most (1 + contact_gap)(r1 + r2) in the "
                                "packing file are bonded (packing files round the centres).",

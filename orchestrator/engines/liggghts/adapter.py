@@ -43,14 +43,20 @@ class Liggghts(Engine):
         return render.render(spec_dict, plan, packing, spec_hash, membrane)
 
     def refusals(self, spec: "Spec") -> list[Refusal]:
-        """What Debian's LIGGGHTS 3.8 cannot represent: a bond's shear part (its only bonds are
-        harmonic, a normal spring)."""
+        """What Debian's LIGGGHTS 3.8 cannot represent: a bond's shear part and moments (its only
+        bonds are harmonic, a normal spring)."""
         bond = spec.contact.bond
-        if bond is not None and bond.shear_strength is not None:
-            return [Refusal("contact.bond.shear_strength", bond.shear_strength,
-                            "absent with engine liggghts (Debian's LIGGGHTS 3.8 has only harmonic bonds: a normal "
-                            "spring with no shear part; engine yade has one)")]
-        return []
+        if bond is None:
+            return []
+        out = []
+        for key, part in (("shear_strength", "shear part"), ("bending_stiffness", "bending moment"),
+                          ("twisting_stiffness", "twisting moment")):
+            value = getattr(bond, key)
+            if value is not None:
+                out.append(Refusal(f"contact.bond.{key}", value,
+                                   f"absent with engine liggghts (Debian's LIGGGHTS 3.8 has only harmonic bonds: a "
+                                   f"normal spring with no {part}; engine yade has one)"))
+        return out
 
     def command(self, np: int = 1, deck: Optional[str] = None) -> SolverCommand:
         """`liggghts -in deck`, under mpirun when np > 1; stdout line-buffered so errors survive."""

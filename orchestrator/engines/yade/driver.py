@@ -134,7 +134,8 @@ def build():
     sphere_geom = Ig2_Sphere_Sphere_ScGeom()
     if P["bonds"]:  # bonded grain pairs: CohFrictPhys set by GrainBonds.install (no Ip2 makes them)
         sphere_geom = Ig2_Sphere_Sphere_ScGeom6D()
-        laws += [Law2_ScGeom6D_CohFrictPhys_CohesionMoment()]
+        # the incremental moments start from zero where the bond is made (no reference rotations)
+        laws += [Law2_ScGeom6D_CohFrictPhys_CohesionMoment(useIncrementalForm=True)]
     if M:  # bonded membrane spheres (CohFrictPhys, no moments) and frictionless grain-membrane contacts
         sphere_geom = Ig2_Sphere_Sphere_ScGeom6D()
         ip2s += [Ip2_CohFrictMat_CohFrictMat_CohFrictPhys(), Ip2_FrictMat_FrictMat_FrictPhys()]
@@ -440,7 +441,9 @@ class GrainBonds(object):
     cohesion) when the pair's tension exceeds normal_strength (the interaction is erased: a new
     contact, if any, is the contact law's again) or its shear force exceeds shear_strength plus
     friction (YADE keeps the interaction as a broken cohesive one; check() erases it, so the
-    contact law takes the pair over from the next step)."""
+    contact law takes the pair over from the next step). With bending or twisting stiffness, the
+    bond also resists the pair's relative rotation (moments -k_r θ, -k_t θ, incremental from
+    the bond's making), while it holds."""
 
     INTACT, TENSION, SHEAR = 0, 1, 2
 
@@ -458,10 +461,14 @@ class GrainBonds(object):
             inter = utils.createInteraction(i, j)  # the contact law's physics (Ip2 of the grains)
             contact = inter.phys
             kn = contact.kn + kb
+            moments = bool(B["bending_stiffness"] or B["twisting_stiffness"])
             inter.phys = CohFrictPhys(
                 kn=kn, ks=contact.ks, tangensOfFrictionAngle=contact.tangensOfFrictionAngle,
                 normalAdhesion=B["normal_strength"], shearAdhesion=B["shear_strength"], cohesionBroken=False,
-                fragile=True, momentRotationLaw=False, unp=kb * inter.geom.penetrationDepth / kn)
+                fragile=True, unp=kb * inter.geom.penetrationDepth / kn,
+                # the bond's moments, elastic while it holds (no moment plasticity: maxRollPl < 0)
+                momentRotationLaw=moments, kr=B["bending_stiffness"], ktw=B["twisting_stiffness"],
+                maxRollPl=-1.0, maxTwistPl=-1.0)
             self.bonded_kn[k] = kn
         self.handle = open(FILES["table_bonds"], "w", buffering=1)
         self.handle.write(" ".join(C["bond_table_columns"]) + "\n")

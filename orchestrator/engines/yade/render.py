@@ -265,7 +265,8 @@ def bond_params(bonds: BondSet | None) -> dict[str, Any] | None:
         return None
     return {"pairs": bonds.pairs.tolist(), "overlap": bonds.overlap.tolist(),
             "normal_stiffness": bonds.normal_stiffness, "normal_strength": bonds.normal_strength,
-            "shear_strength": bonds.shear_strength}
+            "shear_strength": bonds.shear_strength,
+            "bending_stiffness": bonds.bending_stiffness or 0.0, "twisting_stiffness": bonds.twisting_stiffness or 0.0}
 
 
 def membrane_params(setup: MembraneSetup | None, plan: Plan) -> dict[str, Any] | None:

@@ -1,0 +1,140 @@
+"""Bonded grains in both engines: run the cases, write docs/validation/bonds.md.
+
+1. The bonded smoke sample (configs/smoke_bonded.yaml, smoke_bonded_yade.yaml) against the same
+   sample unbonded, each engine: peak q, moduli, E and ν of the load-unload cycle (seed 003
+   Eqs. 1-2, Eq. 2's sign corrected), bonds installed, broken before shear and at the end.
+2. Seed 003 at its own sample size (35 x 70 mm, 2618 grains, configs/seed003_*.yaml): unbonded
+   (both engines), contact-bonded (LIGGGHTS: normal bonds; YADE: with a shear strength), and
+   parallel-bonded (YADE: with moments), beside seed 003's Table 3 and its E = 230.8 MPa.
+
+Every figure is read here from the runs' summary.json, with the stamp of the measurement
+(orchestrator.core.provenance). Nine solver runs: a few minutes on two cores.
+
+    python bench/validate_bonds.py [--runs-dir DIR] [--page docs/validation/bonds.md] [--reuse]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import yaml
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from orchestrator.api import run_spec  # noqa: E402
+from orchestrator.core import provenance  # noqa: E402
+from orchestrator.run.process import sigterm_stops_solvers  # noqa: E402
+
+CONFIGS = ROOT / "configs"
+PAGE = ROOT / "docs" / "validation" / "bonds.md"
+WRITER = "python bench/validate_bonds.py"
+SMOKE = {"liggghts": CONFIGS / "smoke_bonded.yaml", "yade": CONFIGS / "smoke_bonded_yade.yaml"}
+#: seed 003's cases: (label, config, engine, Table 3's peak deviator stress in Pa or None)
+SEED003 = [("no bond", "seed003_unbonded.yaml", "liggghts", 1.672e6),
+           ("no bond", "seed003_unbonded.yaml", "yade", 1.672e6),
+           ("contact bond (normal only)", "seed003_bonded.yaml", "liggghts", None),
+           ("contact bond (normal and shear)", "seed003_bonded_yade.yaml", "yade", None),
+           ("parallel bond (with moments)", "seed003_parallel_yade.yaml", "yade", 3.630e6)]
+TABLE3_CONTACT = "3.235 MPa (strength 0.05 MN), 5.833 MPa (0.10 MN)"
+SEED003_E = 230.8e6
+
+
+def unbonded(path: Path, folder: Path) -> Path:
+    """The same spec without its bonds (its packing file by absolute path)."""
+    data = yaml.safe_load(path.read_text())
+    del data["contact"]["bond"]
+    data["name"] = data["name"].replace("bonded", "unbonded")
+    data["sample"]["generation"]["file"] = str(path.parent / data["sample"]["generation"]["file"])
+    out = folder / f"{data['name']}.yaml"
+    out.write_text(yaml.safe_dump(data, sort_keys=False))
+    return out
+
+
+def fmt(value: object, scale: float, digits: int = 3) -> str:
+    if not isinstance(value, (int, float)) or value != value:
+        return "n/a"
+    return f"{value * scale:.{digits}g}"
+
+
+def bond_cells(s: dict) -> str:
+    if "bonds_installed" not in s:
+        return "–"
+    return (f"{s['bonds_installed']} / {s['bonds_broken_before_shear']} / {s['bonds_broken_tension']} t, "
+            f"{s['bonds_broken_shear']} s")
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog=WRITER, description=__doc__.split("\n")[0])
+    parser.add_argument("--runs-dir", type=Path, default=ROOT / "runs" / "validate-bonds")
+    parser.add_argument("--page", type=Path, default=PAGE)
+    parser.add_argument("--reuse", action="store_true", help="reuse finished identical runs instead of rerunning")
+    args = parser.parse_args(argv)
+    command = " ".join([WRITER, *(argv if argv is not None else sys.argv[1:])])
+    stamp = provenance.collect(ROOT, command=command)
+    start = time.perf_counter()
+    args.runs_dir.mkdir(parents=True, exist_ok=True)
+    runs: dict[tuple[str, str], Path] = {}
+    with sigterm_stops_solvers():
+        for engine, config in SMOKE.items():
+            for label, spec in (("bonded", config), ("unbonded", unbonded(config, args.runs_dir))):
+                runs[(f"smoke {label}", engine)] = run_spec(spec, args.runs_dir, engine=engine, quiet=True,
+                                                            force=not args.reuse).path
+        for label, config, engine, _ in SEED003:
+            runs[(label, engine)] = run_spec(CONFIGS / config, args.runs_dir, engine=engine, quiet=True,
+                                             force=not args.reuse).path
+    summaries = {key: json.loads((run / "summary.json").read_text()) for key, run in runs.items()}
+    solvers = {engine: json.loads((run / "status.json").read_text()).get("solver_version") or "unknown"
+               for (_, engine), run in runs.items()}
+    stamp = provenance.Provenance.from_dict({**stamp.to_dict(), "solvers": solvers})
+
+    body = ["## The bonded smoke sample against the same sample unbonded", "",
+            "configs/smoke_bonded.yaml (LIGGGHTS, normal bonds) and smoke_bonded_yade.yaml (YADE, with a shear "
+            "strength): 389 grains of 2 mm consolidated at 100 kPa (configs/packings/smoke_consolidated_packing.csv), "
+            "bonds of k_b = 1e5 N/m and 1 N; the unbonded runs are the same specs without contact.bond. E_ur and "
+            "ν_ur: the secant over the load-unload cycle at εa = 0.4 %. Bonds: installed / broken before shear / "
+            "broken at 5 % in tension (t) and shear (s). tests/test_bonds_engines.py requires the bonded peak above "
+            "1.2 times the unbonded one and no bond broken before shear.", "",
+            "| engine | sample | peak q (kPa) | εa at peak (%) | E_i (MPa) | E_ur (MPa) | ν_ur | bonds |",
+            "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for engine in SMOKE:
+        for label in ("bonded", "unbonded"):
+            s = summaries[(f"smoke {label}", engine)]
+            body.append(f"| {engine} | {label} | {fmt(s['peak_q'], 1e-3, 4)} | {fmt(s['eps_a_at_peak'], 100)} | "
+                        f"{fmt(s['youngs_modulus_initial'], 1e-6)} | {fmt(s.get('ur_youngs_modulus_secant'), 1e-6)} | "
+                        f"{fmt(s.get('ur_poisson_ratio_secant'), 1)} | {bond_cells(s)} |")
+        ratio = summaries[("smoke bonded", engine)]["peak_q"] / summaries[("smoke unbonded", engine)]["peak_q"]
+        body.append(f"| {engine} | bonded / unbonded peak | {ratio:.3f} | | | | | |")
+    body += ["", "## Seed 003 at its sample size (35 x 70 mm, 2618 grains)", "",
+             "configs/seed003_*.yaml: a uniform sand scaled up 5.5 times (2.5/3.0/3.5 mm), kn = 1e6 N/m (from seed 003's "
+             "E), μ = 0.5, σ3 = 0.8 MPa (which Table 3's unbonded peak implies for φ near 30°; seed 003 gives none), "
+             "I = 1e-3, to 5 %. The bonded samples start from the unbonded sample's isotropic state "
+             "(configs/packings/seed003_consolidated_packing.csv); bonds of k_b = 1e6 N/m and 20 N (seed 003's "
+             "strengths cannot be forces on its grains: docs/method.md). Seed 003's contact-bonded peaks: "
+             f"{TABLE3_CONTACT}; its E from the load-unload test: {SEED003_E / 1e6:.1f} MPa.", "",
+             "| case | engine | Table 3 peak (MPa) | peak q (MPa) | εa at peak (%) | φ_peak (°) | E_i (MPa) | "
+             "E_ur (MPa) | ν_ur | bonds |", "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for label, _, engine, paper in SEED003:
+        s = summaries[(label, engine)]
+        body.append(f"| {label} | {engine} | {fmt(paper, 1e-6, 4) if paper else 'see above'} | "
+                    f"{fmt(s['peak_q'], 1e-6, 4)} | {fmt(s['eps_a_at_peak'], 100)} | "
+                    f"{fmt(s['friction_angle_peak_deg'], 1)} | {fmt(s['youngs_modulus_initial'], 1e-6)} | "
+                    f"{fmt(s.get('ur_youngs_modulus_secant'), 1e-6)} | {fmt(s.get('ur_poisson_ratio_secant'), 1)} | "
+                    f"{bond_cells(s)} |")
+    body += ["", "A peak at the end of the test (εa ≈ 5 %) means the sample was still hardening. The seed-scale "
+             "ν_ur are negative: over a cycle of 0.05 % the radial strain follows the Lamé wall's servo rather than "
+             "the sample's elasticity (to be resolved with the seed-reproduction page, issue 19)."]
+    extra = [("wall time", f"{time.perf_counter() - start:.0f} s for the {len(runs)} runs"),
+             ("runs", "reused where finished (--reuse)" if args.reuse else "fresh (--force)")]
+    page = provenance.write_page(args.page, "Bonded grains: bonded against unbonded, and seed 003 at its size",
+                                 WRITER, body, stamp, extra)
+    print(f"wrote {page}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
