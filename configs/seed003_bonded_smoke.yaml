@@ -26,8 +26,8 @@ contact:
     normal_strength: 20.0  # N: about 3 sigma3 d^2 (sigma3 d^2: a typical contact force at sigma3)
 # the walls that held the consolidated packing at sigma3 (ctt packing prints them)
 sample:
-  diameter: 0.0157547157
-  height: 0.0319512342
+  diameter: 0.0157417505
+  height: 0.0319972304
   generation:
     method: file
     file: packings/seed003_smoke_consolidated_packing.csv
@@ -36,7 +36,7 @@ boundary:
   youngs_modulus: 5.0e7
   poisson_ratio: 0.3
   thickness: 2.0e-3
-  relaxation: 0.5
+  relaxation: 0.015  # the Lamé loop gain λ C M / R about 1 (0.5 would be capped at the estimate 2, where YADE's wall oscillates)
   max_speed: 0.5  # m/s: the dilating sample at I = 1e-3 needs about 0.07 m/s of the wall
 stages:
   isotropic:

@@ -41,7 +41,7 @@ boundary:
   youngs_modulus: 5.0e7
   poisson_ratio: 0.3
   thickness: 2.0e-3
-  relaxation: 0.5
+  relaxation: 0.015  # the Lamé loop gain λ C M / R about 1 (0.5 would be capped at the estimate 2, where YADE's wall oscillates)
   max_speed: 0.5  # m/s: the dilating sample at I = 1e-3 needs about 0.07 m/s of the wall
 stages:
   isotropic:
