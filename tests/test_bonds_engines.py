@@ -311,3 +311,29 @@ def test_ctt_packing_writes_a_run_s_consolidated_grains_with_their_walls(bonded_
     r = np.hypot(grains["x"], grains["y"]) + grains["diameter"] / 2
     assert r.max() < diameter / 2 + 0.02 * grains["diameter"].max()
     assert (grains["z"] - grains["diameter"] / 2).min() > -0.02 * grains["diameter"].max()
+
+
+@needs_liggghts
+def test_liggghts_bonds_work_across_the_faces_of_a_periodic_cell(tmp_path):
+    """configs/cross_engine_periodic.yaml's grains, linear law, bonded: some bonds join grains
+    across a face of the cell (their centres more than half a side apart in the file), and the
+    run counts its bonds like a cylinder's."""
+    from orchestrator.api import run_spec
+
+    data = yaml.safe_load((ROOT / "configs" / "cross_engine_periodic.yaml").read_text())
+    data["name"] = "periodic_bonded"
+    data["sample"]["generation"]["file"] = str(ROOT / "configs" / data["sample"]["generation"]["file"])
+    data["contact"] = {"law": "linear", "kn": 1.0e5, "ks": 1.0e5, "friction": 0.3, "damping": {"ratio": 0.2},
+                       "bond": {"normal_stiffness": 1.0e5, "normal_strength": 1.0}}
+    data["stages"]["shear"]["target_axial_strain"] = 0.02
+    spec = tmp_path / "periodic_bonded.yaml"
+    spec.write_text(yaml.safe_dump(data, sort_keys=False))
+    run = run_spec(spec, tmp_path / "runs", quiet=True)
+    bonds = json.loads((run.path / "bonds.json").read_text())
+    grains = pd.read_csv(data["sample"]["generation"]["file"])[["x", "y", "z"]].to_numpy()
+    pairs = np.array(bonds["pairs"])
+    apart = np.abs(grains[pairs[:, 0]] - grains[pairs[:, 1]]).max(axis=1)
+    assert (apart > 0.5 * data["sample"]["width"]).any()
+    s = json.loads((run.path / "summary.json").read_text())
+    assert s["reached_target_strain"] and s["bonds_installed"] == bonds["count"] > 0
+    assert s["bonds_intact"] + s["bonds_broken_tension"] == s["bonds_installed"] and s["bonds_broken_shear"] == 0
