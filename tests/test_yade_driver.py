@@ -10,6 +10,7 @@ from __future__ import annotations
 import ast
 import importlib
 import json
+import os
 import math
 import sys
 import types
@@ -248,20 +249,25 @@ def test_isotropic_stage_tests_before_the_lame_update_and_writes_the_contract(dr
     assert open(contract.ISOTROPIC_DUMP).read().splitlines()[8] == "ITEM: ATOMS " + " ".join(contract.STATE_COLUMNS)
 
 
-def test_isotropic_stage_warns_when_it_does_not_converge(driver, capsys):
+def test_isotropic_stage_fails_with_its_error_line_when_it_does_not_converge(driver, capsys):
     driver.setup()
     driver.P["iso_max_chunks"] = 3
     _elastic_sample(driver, offset=0.5)
     a0 = driver.apothem()
-    driver.isotropic()
-    out = capsys.readouterr().out
-    assert "CTT_WARNING isotropic stage reached max_steps without converging" in out
+    with pytest.raises(driver.StageFailed) as failed:
+        driver.isotropic()
+    message = str(failed.value)
+    assert message.startswith("ERROR: isotropic stage did not converge within stages.isotropic.max_steps")
+    assert f"after {3 * driver.CONTROL} steps" in message and "sigma3" in message
     assert driver.yade.O.iter == 3 * driver.CONTROL
+    assert os.path.getsize(driver.FILES["table_isotropic"]) > 0  # what it computed stays
     # the stresses started 50 % too high: the Lamé integral holds positive errors, the wall moved out
     assert driver.LAME.rule.error_sum > 0 and driver.apothem() > a0
 
 
-def test_whole_run_on_a_tiny_fake_scene_writes_every_contract_file(driver, capsys):
+def test_whole_run_on_a_tiny_fake_scene_writes_every_contract_file(driver, capsys, monkeypatch):
+    # three stand-in grains carry no stress: the isotropic stop test (tested above) is taken as passed
+    monkeypatch.setattr(driver.stop, "isotropic_done", lambda *args, **kwargs: True)
     params = json.loads(open(render.PARAMS).read())
     params["grains"] = params["grains"][:3]
     params.update(growth_steps=100, growth_calls=4, settle_steps=50, iso_max_chunks=2,
@@ -286,8 +292,9 @@ def test_whole_run_on_a_tiny_fake_scene_writes_every_contract_file(driver, capsy
     # growth: four radius steps from the initial scale to full size
     assert driver.yade.utils.grown == pytest.approx([s1 / s0 for s0, s1 in zip(
         [0.7, 0.775, 0.85, 0.925], [0.775, 0.85, 0.925, 1.0])], rel=1e-12)
-    assert O.iter == 100 + 50 + 2 * driver.CONTROL + 8 * driver.CONTROL
-    assert "CTT_WARNING isotropic stage reached max_steps without converging" in out
+    # growth, settling, one isotropic interval (its stop test passes), eight shear intervals
+    assert O.iter == 100 + 50 + 1 * driver.CONTROL + 8 * driver.CONTROL
+    assert "CTT_ISOTROPIC_DONE" in out and "ERROR" not in out
     shear = open(contract.TABLE_SHEAR).read().splitlines()
     assert shear[0] == " ".join(contract.RAW_COLUMNS) and len(shear) == 1 + 1 + 8 // 2
     # the platens ended the unloading phase moving apart
@@ -343,15 +350,24 @@ def test_driver_imports_only_the_standard_library_yade_and_the_control_copies():
     for name in names:
         top = name.split(".")[0]
         assert top in STDLIB or top == "yade" or name in allowed_control, name
-    # it imports every control module it is given, and nothing it is not given
-    assert {n for n in names if n.startswith(control.RUN_DIR_PREFIX)} == allowed_control
+    # it imports every control module it is given (directly or through another control module,
+    # as the Lamé wall and the cell import the shared PI rule), and nothing it is not given
+    direct = {n for n in names if n.startswith(control.RUN_DIR_PREFIX)}
+    indirect = {n for m in direct for n in _imports(render.control_files()[f"{m}.py"])
+                if n.startswith(control.RUN_DIR_PREFIX)}
+    assert direct | indirect == allowed_control
 
 
 @pytest.mark.parametrize("name", control.MODULES)
 def test_control_modules_are_standard_library_only(name):
+    """A control module imports the standard library and its sibling control modules only: as
+    ``orchestrator.control.<m>`` in the package, falling back to the run directory's copy
+    ``ctt_control_<m>`` under YADE."""
     path = render.control_files()[f"{control.RUN_DIR_PREFIX}{name}.py"]
+    siblings = {f"orchestrator.control.{m}" for m in control.MODULES} | {f"{control.RUN_DIR_PREFIX}{m}"
+                                                                         for m in control.MODULES}
     for imported in _imports(path):
-        assert imported.split(".")[0] in STDLIB, f"{path}: imports {imported}"
+        assert imported.split(".")[0] in STDLIB or imported in siblings, f"{path}: imports {imported}"
 
 
 def test_params_file_names_agree():

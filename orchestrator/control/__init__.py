@@ -18,6 +18,6 @@ driver imports with the run directory on sys.path); ctt imports them as ``orches
 """
 
 #: the modules the YADE driver needs, copied into its run directory
-MODULES = ("servo", "lame", "stop", "unbalance", "schedule", "membrane", "cell")
+MODULES = ("pi", "servo", "lame", "stop", "unbalance", "schedule", "membrane", "cell")
 #: their file names in a YADE run directory
 RUN_DIR_PREFIX = "ctt_control_"

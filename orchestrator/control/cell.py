@@ -8,11 +8,9 @@ Once per control interval each servo-controlled side of the cell gets the strain
     u      = gain (e + integral S')                S' = S + e, the error sum with this error
     rate   = limit(u, ±max_rate)
 
-A side under too much stress (e > 0) extends, one under too little shortens. Anti-windup
-(conditional integration): the sum takes this interval's error only if the output it gives is
-within the limit, or if the error unwinds the sum; and the sum itself never asks for more than
-the limit (|gain · integral · S| ≤ max_rate). So a side that runs at its limit, as in the loose
-start of the isotropic stage, does not store an error that it must later unwind.
+A side under too much stress (e > 0) extends, one under too little shortens. The rule and its
+anti-windup are orchestrator.control.pi's: a side that runs at its limit, as in the loose start
+of the isotropic stage, does not store an error that it must later unwind.
 
 The isotropic stage ends when the three stresses are within the tolerance of sigma3 and the
 unbalanced-force estimate is below its limit (:func:`cell_isotropic_done`).
@@ -22,21 +20,15 @@ orchestrator.engines.liggghts.periodic, tested against these functions); YADE ca
 """
 
 
-def limit(value, bound):
-    """``value`` limited to [-bound, bound]."""
-    return max(-bound, min(bound, value))
+try:  # the package's shared PI rule, or its copy beside this one in a YADE run directory
+    from orchestrator.control.pi import limit, pi_output
+except ImportError:  # pragma: no cover - exercised by the YADE driver
+    from ctt_control_pi import limit, pi_output  # type: ignore[no-redef]
 
 
 def pi_rate(error, error_sum, gain, integral, max_rate):
-    """(rate, the new error sum) of one side for one interval (the rule above)."""
-    trial = error_sum + error
-    raw = gain * (error + integral * trial)
-    if abs(raw) <= max_rate or error * error_sum < 0:
-        error_sum = trial
-    if gain * integral > 0:
-        cap = max_rate / (gain * integral)
-        error_sum = limit(error_sum, cap)
-    return limit(gain * (error + integral * error_sum), max_rate), error_sum
+    """(rate, the new error sum) of one side for one interval (orchestrator.control.pi)."""
+    return pi_output(error, error_sum, gain, integral, max_rate)
 
 
 class CellServo(object):

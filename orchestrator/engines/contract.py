@@ -90,6 +90,11 @@ MEMBRANE_INSTALLED = "CTT_MEMBRANE_INSTALLED"
 MEMBRANE_DONE = "CTT_MEMBRANE_DONE"
 #: a bond broke: ``CTT_BOND_BROKEN step <n> atoms <id1> <id2> force <N>`` (membrane and grain bonds, LIGGGHTS)
 BOND_BROKEN = "CTT_BOND_BROKEN"
+#: the isotropic stage ran its step budget without meeting its stop test: the run fails (an ERROR
+#: line, so ctt marks it failed; its tables and dumps so far are kept). Each engine appends the
+#: last interval's stresses and unbalanced force
+ISOTROPIC_FAILED = ("ERROR: isotropic stage did not converge within stages.isotropic.max_steps "
+                    "(the stresses or the unbalanced force stayed outside their tolerance)")
 #: wall-clock stamps at stage boundaries (YADE; bench/bench_membrane.py)
 CLOCK = "CTT_CLOCK"
 #: the stages, in order (membrane only with the membrane boundary)
@@ -117,5 +122,5 @@ def as_data() -> dict[str, Any]:
         "membrane_force_columns": MEMBRANE_FORCE_COLUMNS,
         "markers": {"stage": STAGE, "done": DONE, "warning": WARNING, "isotropic_done": ISOTROPIC_DONE,
                     "membrane_installed": MEMBRANE_INSTALLED, "membrane_done": MEMBRANE_DONE,
-                    "bond_broken": BOND_BROKEN, "clock": CLOCK},
+                    "bond_broken": BOND_BROKEN, "clock": CLOCK, "isotropic_failed": ISOTROPIC_FAILED},
     }

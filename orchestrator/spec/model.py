@@ -429,8 +429,9 @@ class Isotropic(Strict):
                                   DIMENSIONLESS)] = 0.02
     max_steps: Annotated[int, Field(gt=0, le=2_000_000_000),
                          doc("Most time steps of the isotropic stage (and of the membrane's settling), in whole "
-                             "control intervals. A stage that has not converged by then prints CTT_WARNING and "
-                             "the test goes on to shear.", DIMENSIONLESS)] = 2_000_000
+                             "control intervals. An isotropic stage that has not converged by then fails the run with an "
+                             "ERROR line that gives its last stresses (its tables and dumps so far are kept); the "
+                             "membrane's settling prints CTT_WARNING and the test goes on to shear.", DIMENSIONLESS)] = 2_000_000
 
 
 class UnloadReload(Strict):

@@ -48,6 +48,18 @@ DUMP_COLUMNS = {f"c_pgs[{i}]": name for i, name in enumerate(contract.CONTACT_CO
 INPUTS = {"data": "particles.data", "bottom_mesh": "bot.stl", "top_mesh": "top.stl", "bond_coeffs": "bond_coeffs.in"}
 
 
+def pi_expressions(error: str, total: str, gain: float, integral: float, bound: float) -> dict[str, str]:
+    """orchestrator.control.pi's rule as LIGGGHTS equal-style expressions of the deck's error and
+    error-sum variables: ``accept_sum`` (the sum with this error where the anti-windup accepts
+    it), ``limit_sum`` (the sum's own limit) and ``output``; applied in this order."""
+    kp, ki = num(gain), num(integral)
+    trial = f"abs({kp}*({error}+{ki}*({total}+{error})))"
+    out = {"accept_sum": f"{total}+{error}*((({trial}<={num(bound)})+({error}*{total}<0))>0)",
+           "output": clamp(f"{kp}*({error}+{ki}*{total})", bound)}
+    out["limit_sum"] = clamp(total, bound / (gain * integral)) if gain * integral > 0 else total
+    return out
+
+
 def clamp(expr: str, cap: float) -> str:
     """Equal-style expression limiting ``expr`` to ±cap (no min/max in this LIGGGHTS)."""
     c = num(cap)
@@ -165,8 +177,8 @@ def _servos(plan: Plan) -> dict[str, Any]:
     sample_every = schedule.sample_period(plan.control_interval, SAMPLE_EVERY)
     return {
         # the Lamé wall's radius step per control interval (orchestrator/plan/lame.py)
-        "lame_increment": clamp(f"{num(plan.lame_step)}*(v_perr+{num(plan.lame_integral)}*v_perr_int)",
-                                plan.max_wall_step),
+        # the Lamé step with orchestrator.control.pi's anti-windup (lame_update applies them in order)
+        "lame": pi_expressions("v_perr", "v_perr_int", plan.lame_step, plan.lame_integral, plan.max_wall_step),
         "platen_velocity_top": clamp(f"{gain}*(f_avp[1]-{sigma3})", cap),
         "platen_velocity_bottom": clamp(f"{gain}*(f_avp[2]-{sigma3})", cap),
         # while the membrane settles, both platens move by the mean stress error
@@ -211,6 +223,7 @@ def deck_context(spec_dict: dict[str, Any], plan: Plan, n_grains: int, spec_hash
         "section_factor": math.pi, "lateral_factor": 2 * math.pi,
         "gravity": STANDARD_GRAVITY, "approach_time": plan.approach_steps * plan.timestep,
         "iso_tolerance": iso["tolerance"], "iso_max_unbalanced": iso["max_unbalanced"],
+        "iso_budget_steps": plan.iso_max_chunks * plan.control_interval,
         "table_line": print_line(TABLE_VARIABLES, contract.RAW_COLUMNS),
         "table_title": " ".join(contract.RAW_COLUMNS),
         # contact_forces.dump: the forces (seed 002 Eq. 7); with the membrane also both centres and

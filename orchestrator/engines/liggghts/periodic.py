@@ -14,8 +14,8 @@ from typing import Any, Optional
 from orchestrator.control import cell, schedule
 from orchestrator.core.templating import num
 from orchestrator.engines import contract
-from orchestrator.engines.liggghts.context import (INPUTS, SAMPLE_EVERY, _contact_types, _growth, _model, clamp,
-                                                    engine_columns, print_line)
+from orchestrator.engines.liggghts.context import (INPUTS, SAMPLE_EVERY, _contact_types, _growth, _model,
+                                                    engine_columns, pi_expressions, print_line)
 from orchestrator.engines.liggghts.bonds import bond_deck
 from orchestrator.plan.bonds import BondSet
 from orchestrator.plan.build import Plan
@@ -29,16 +29,12 @@ AXES = "xyz"
 
 def servo_expressions(plan: Plan) -> dict[str, dict[str, str]]:
     """Per axis: the error sum with this interval's error where the anti-windup rule accepts it
-    (``accept_sum``), the sum's own limit (``limit_sum``) and the strain rate (``rate``)."""
-    kp, ki, cap = num(plan.cell_gain), num(plan.cell_integral), plan.cell_max_rate
-    sum_cap = cap / (plan.cell_gain * plan.cell_integral)
+    (``accept_sum``), the sum's own limit (``limit_sum``) and the strain rate (``rate``):
+    orchestrator.control.pi's rule (context.pi_expressions)."""
     out: dict[str, dict[str, str]] = {"accept_sum": {}, "limit_sum": {}, "rate": {}}
     for a in AXES:
-        e, s = f"v_e{a}", f"v_S{a}"
-        trial = f"abs({kp}*({e}+{ki}*({s}+{e})))"
-        out["accept_sum"][a] = f"{s}+{e}*((({trial}<={num(cap)})+({e}*{s}<0))>0)"
-        out["limit_sum"][a] = clamp(s, sum_cap)
-        out["rate"][a] = clamp(f"{kp}*({e}+{ki}*{s})", cap)
+        rule = pi_expressions(f"v_e{a}", f"v_S{a}", plan.cell_gain, plan.cell_integral, plan.cell_max_rate)
+        out["accept_sum"][a], out["limit_sum"][a], out["rate"][a] = rule["accept_sum"], rule["limit_sum"], rule["output"]
     return out
 
 
@@ -65,6 +61,7 @@ def periodic_context(spec_dict: dict[str, Any], plan: Plan, n_grains: int, spec_
         "servo": servo_expressions(plan), "shear_phases": phases,
         "sample_every": sample_every, "samples_per_interval": plan.control_interval // sample_every,
         "iso_tolerance": iso["tolerance"], "iso_max_unbalanced": iso["max_unbalanced"],
+        "iso_budget_steps": plan.iso_max_chunks * plan.control_interval,
         "table_line": print_line(PERIODIC_TABLE_VARIABLES, contract.PERIODIC_RAW_COLUMNS),
         "table_title": " ".join(contract.PERIODIC_RAW_COLUMNS),
         "force_columns": engine_columns(contract.FORCE_COLUMNS),

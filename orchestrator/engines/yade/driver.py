@@ -47,6 +47,10 @@ import ctt_control_unbalance as unbalance  # noqa: E402
 PARAMS = "params.json"
 
 
+class StageFailed(Exception):
+    """A stage that cannot go on (its message is the ERROR line the run ends with)."""
+
+
 def say(text):
     """A line on stdout; a wall-clock stamp after stage boundaries (bench/bench_membrane.py)."""
     markers = C["markers"]
@@ -627,7 +631,10 @@ def cell_isotropic():
             break
         set_velocity_gradient(rule.rates(means, SIGMA3))
     if not converged:
-        say("%s isotropic stage reached max_steps without converging" % C["markers"]["warning"])
+        means = SAMPLER.means()
+        raise StageFailed("%s: after %d steps: sxx %.9g syy %.9g szz %.9g unbalanced %.9g (sigma3 %.9g)" % (
+            C["markers"]["isotropic_failed"], P["iso_max_chunks"] * CONTROL, means[0], means[1], means[2],
+            cell_unbalanced(), SIGMA3))
     set_velocity_gradient([0.0, 0.0, 0.0])  # the cell stops (its streaming field leaves the grains)
     table.close()
     means = SAMPLER.means()
@@ -862,7 +869,10 @@ def isotropic():
             break
         LAME.update()
     if not converged:
-        say("%s isotropic stage reached max_steps without converging" % C["markers"]["warning"])
+        top, bottom, rad = SAMPLER.mean(SAMPLER.top), SAMPLER.mean(SAMPLER.bot), SAMPLER.mean(SAMPLER.rad)
+        raise StageFailed("%s: after %d steps: sa %.9g %.9g sr %.9g unbalanced %.9g (sigma3 %.9g)" % (
+            C["markers"]["isotropic_failed"], P["iso_max_chunks"] * CONTROL, top, bottom, rad, unbalanced_estimate(),
+            SIGMA3))
     SAMPLER.servo = False
     table.close()
     r, h = radius(), z_top() - z_bottom()
@@ -971,6 +981,10 @@ def run():
     """The entry point under yade -x: any Python error is surfaced like a solver ERROR line."""
     try:
         main()
+    except StageFailed as exc:  # a controlled failure: its ERROR line, no traceback
+        print(str(exc))
+        sys.stdout.flush()
+        os._exit(1)
     except Exception as exc:
         traceback.print_exc()
         sys.stderr.flush()
