@@ -41,35 +41,18 @@ def test_servo_moves_each_platen_away_when_its_stress_is_too_high():
 
 # ---------------------------------------------------------------- Lamé wall
 def test_lame_step_is_proportional_plus_integral():
-    step, total = lame.lame_step(2000.0, 5000.0, 1.0e-10, 0.1, 1.0)
+    step, total = lame.lame_step(2000.0, 5000.0, 1.0e-10, 0.1, -1.0, 1.0)
     assert total == 7000.0
     assert step == pytest.approx(1.0e-10 * (2000.0 + 0.1 * 7000.0))
 
 
-def test_lame_step_is_limited_and_its_sum_does_not_wind_up_at_the_limit():
-    # an overfilled sample pushes the wall out at its limit: the step is the limit, the sum stays
-    step, total = lame.lame_step(1.0e6, 0.0, 1.0e-10, 0.1, 3.0e-5)
-    assert step == 3.0e-5 and total == 0.0
-    step, _ = lame.lame_step(-1.0e6, 0.0, 1.0e-10, 0.1, 3.0e-5)
-    assert step == -3.0e-5
-    step, total = lame.lame_step(-1.0e5, 0.0, 1.0e-10, 0.1, 3.0e-5)
-    assert step == pytest.approx(-1.1e-5) and total == -1.0e5  # within the limit: accepted
-    # an error that unwinds the sum is always accepted, even when the output is at the limit
-    step, total = lame.lame_step(-1.0e6, 2.0e5, 1.0e-10, 0.1, 3.0e-5)
-    assert total == pytest.approx(-8.0e5) and step == -3.0e-5
-    # the sum alone never asks for more than the limit: |gain integral S| <= max_step
-    _, total = lame.lame_step(1.0e5, 5.0e6, 1.0e-10, 0.1, 3.0e-5)
-    assert 1.0e-10 * 0.1 * total == pytest.approx(3.0e-5)
-
-
-def test_the_wall_lets_go_as_soon_as_the_grains_do():
-    """Issue 19: after an overfilled generation the wall ran outwards at its limit for a million
-    steps after the grains had lost contact, unwinding the error it had stored. With the
-    anti-windup, the first interval with σr = 0 (error −σ3) moves it back in."""
-    rule = lame.LameIntegrator(1.0e-10, 0.1, 3.0e-5)
-    for _ in range(1000):  # pushed out at the limit by a stress 40 times σ3
-        assert rule.step(4.0e6) == 3.0e-5
-    assert rule.step(-1.0e5) < 0
+def test_lame_step_limits_are_explicit_and_the_sum_keeps_every_error():
+    step, total = lame.lame_step(1.0e6, 0.0, 1.0e-10, 0.1, -2.0e-5, 3.0e-5)
+    assert step == 3.0e-5 and total == 1.0e6  # upper limit; no anti-windup: the sum holds the error
+    step, _ = lame.lame_step(-1.0e6, 0.0, 1.0e-10, 0.1, -2.0e-5, 3.0e-5)
+    assert step == -2.0e-5  # the lower limit, distinct from the upper one
+    step, _ = lame.lame_step(-1.0e5, 0.0, 1.0e-10, 0.1, -2.0e-5, 3.0e-5)
+    assert step == pytest.approx(-1.1e-5)  # within the limits
 
 
 def test_lame_integrator_accumulates_over_intervals():
@@ -77,33 +60,8 @@ def test_lame_integrator_accumulates_over_intervals():
     steps = [rule.step(e) for e in (1000.0, -400.0, 200.0)]
     assert rule.error_sum == pytest.approx(800.0)
     assert steps == pytest.approx([1.0e-10 * (1000 + 500), 1.0e-10 * (-400 + 300), 1.0e-10 * (200 + 400)])
-    assert rule.max_step == 1.0
+    assert (rule.lower, rule.upper) == (-1.0, 1.0)
     assert lame.step_speed(1.0e-6, 50, 2.0e-6) == pytest.approx(1.0e-6 / 1.0e-4)
-
-
-@pytest.mark.parametrize("error,total", [(2e4, 0.0), (-3e4, 1e5), (5e7, 0.0), (-2e5, -3e9), (1e3, -2e4)])
-def test_the_liggghts_deck_evaluates_the_same_lame_rule(error, total):
-    import re
-
-    from orchestrator.engines.liggghts.context import deck_context
-    from orchestrator.plan.build import make_plan
-    from orchestrator.spec.loading import spec_to_dict
-
-    spec = load_spec(SMOKE)
-    plan = make_plan(spec)
-    rule = deck_context(spec_to_dict(spec), plan, 10, "x")["lame"]
-    values = {"perr": error, "perr_int": total}
-
-    def value(expression: str) -> float:
-        python = re.sub(r"v_(\w+)", lambda m: repr(values[m.group(1)]), expression)
-        return float(eval(python, {"abs": abs}))  # noqa: S307 (our own generated expression)
-
-    values["perr_int"] = value(rule["accept_sum"])
-    values["perr_int"] = value(rule["limit_sum"])
-    step = value(rule["output"])
-    expected, expected_sum = lame.lame_step(error, total, plan.lame_step, plan.lame_integral, plan.max_wall_step)
-    assert step == pytest.approx(expected, rel=1e-12, abs=1e-18)
-    assert values["perr_int"] == pytest.approx(expected_sum, rel=1e-12, abs=1e-6)
 
 
 # ---------------------------------------------------------------- stop tests

@@ -114,12 +114,11 @@ def test_the_numbers_moved_from_the_template_keep_their_values():
     assert context["approach_time"] == plan.approach_steps * plan.timestep
     assert context["samples_per_interval"] * context["sample_every"] == plan.control_interval
     assert context["section_factor"] == math.pi and context["lateral_factor"] == 2 * math.pi
-    assert context["lame"]["output"] == clamp(f"{num(plan.lame_step)}*(v_perr+{num(plan.lame_integral)}*v_perr_int)",
+    assert context["lame_increment"] == clamp(f"{num(plan.lame_step)}*(v_perr+{num(plan.lame_integral)}*v_perr_int)",
                                               plan.max_wall_step)
     assert context["iso_budget_steps"] == plan.iso_max_chunks * plan.control_interval
     deck = _deck(spec)
-    assert f"variable R equal $(v_R+{context['lame']['output']})" in deck
-    assert f"variable perr_int equal $({context['lame']['accept_sum']})" in deck
+    assert f"variable R equal $(v_R+{context['lame_increment']})" in deck
     assert f"variable vtop equal {context['platen_velocity_top']}" in deck
 
 

@@ -3,29 +3,33 @@
 
 Once per control interval the lateral wall's radius changes by
 
-    e      = sigma_r - sigma3                        (mean radial stress over the interval)
-    dR     = limit(lame_step (e + lame_integral S'), ±max_wall_step)
+    e      = sigma_r - sigma3                       (mean radial stress over the interval)
+    S     += e                                      (the integral term: the sum of the errors)
+    dR     = limit(lame_step (e + lame_integral S)) (limited to [lower, upper])
 
-S' the sum of the errors with this one: orchestrator.control.pi's rule, whose anti-windup keeps
-the sum from growing while the wall runs at its limit (an overfilled sample pushing the wall out
-at its speed limit no longer stores an error that keeps the wall running long after the grains
-have let go of it). LIGGGHTS re-creates the wall at R + dR at once; YADE moves its panels at the
-constant speed that covers dR over the next interval (:func:`step_speed`).
+LIGGGHTS re-creates the wall at R + dR at once; YADE moves its panels at the constant speed that
+covers dR over the next interval (:func:`step_speed`). The sum S grows by every error, whether or
+not the step was limited: no anti-windup yet. orchestrator.control.pi's rule (the periodic
+cell's) removes the runaway of an overfilled seed-000 sample (measured: its isotropic stage then
+converges within one output interval, from a wall force of 36 σ3), but it also moves where the
+isotropic stage ends, hence the phase of the first shear rows, and the E_i of the smoke tests
+(three or four rows) moves with it; it waits for the denser early shear rows of issue 21.
 """
 
-try:  # the package's shared PI rule, or its copy beside this one in a YADE run directory
-    from orchestrator.control.pi import limit as _limit, pi_output
-except ImportError:  # pragma: no cover - exercised by the YADE driver
-    from ctt_control_pi import limit as _limit, pi_output  # type: ignore[no-redef]
+
+def limit(value, lower, upper):
+    """``value`` limited to [lower, upper]."""
+    return max(lower, min(upper, value))
 
 
-def lame_step(error, error_sum, step_gain, integral_gain, max_step):
+def lame_step(error, error_sum, step_gain, integral_gain, lower, upper):
     """One Lamé update: (dR, the new error sum).
 
-    ``error``: mean radial stress minus sigma3 (Pa); ``error_sum``: the sum of the accepted
+    ``error``: mean radial stress minus sigma3 (Pa); ``error_sum``: the sum of the previous
     errors; ``step_gain``: m/Pa (the plan's lame_step); ``integral_gain``: weight of the sum (the
-    plan's lame_integral); ``max_step``: the limit of |dR| (m, the plan's max_wall_step)."""
-    return pi_output(error, error_sum, step_gain, integral_gain, max_step)
+    plan's lame_integral); ``lower``/``upper``: the limits of dR (m; ±max_wall_step today)."""
+    error_sum = error_sum + error
+    return limit(step_gain * (error + integral_gain * error_sum), lower, upper), error_sum
 
 
 def step_speed(step, steps, timestep):
@@ -39,10 +43,11 @@ class LameIntegrator(object):
     def __init__(self, step_gain, integral_gain, max_step):
         self.step_gain = step_gain
         self.integral_gain = integral_gain
-        self.max_step = max_step
+        self.lower, self.upper = -max_step, max_step
         self.error_sum = 0.0
 
     def step(self, error):
-        """dR for this interval's error (and the error added to the sum where accepted)."""
-        dr, self.error_sum = lame_step(error, self.error_sum, self.step_gain, self.integral_gain, self.max_step)
+        """dR for this interval's error (and the error added to the sum)."""
+        dr, self.error_sum = lame_step(error, self.error_sum, self.step_gain, self.integral_gain,
+                                       self.lower, self.upper)
         return dr

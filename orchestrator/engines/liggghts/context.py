@@ -177,8 +177,8 @@ def _servos(plan: Plan) -> dict[str, Any]:
     sample_every = schedule.sample_period(plan.control_interval, SAMPLE_EVERY)
     return {
         # the Lamé wall's radius step per control interval (orchestrator/plan/lame.py)
-        # the Lamé step with orchestrator.control.pi's anti-windup (lame_update applies them in order)
-        "lame": pi_expressions("v_perr", "v_perr_int", plan.lame_step, plan.lame_integral, plan.max_wall_step),
+        "lame_increment": clamp(f"{num(plan.lame_step)}*(v_perr+{num(plan.lame_integral)}*v_perr_int)",
+                                plan.max_wall_step),
         "platen_velocity_top": clamp(f"{gain}*(f_avp[1]-{sigma3})", cap),
         "platen_velocity_bottom": clamp(f"{gain}*(f_avp[2]-{sigma3})", cap),
         # while the membrane settles, both platens move by the mean stress error
