@@ -18,27 +18,16 @@ import sys
 import tempfile
 from pathlib import Path
 
-import yaml
-
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from orchestrator.api import run_spec  # noqa: E402
 from orchestrator.engines import contract  # noqa: E402
 from orchestrator.parse.table import read_raw_table  # noqa: E402
+from bench.validate_bonds import unbonded  # noqa: E402  (the same spec without its bonds)
 
 CONFIGS = {"liggghts": ROOT / "configs" / "smoke_bonded.yaml", "yade": ROOT / "configs" / "smoke_bonded_yade.yaml"}
 REPEATS = 3
-
-
-def unbonded(path: Path, folder: Path) -> Path:
-    data = yaml.safe_load(path.read_text())
-    del data["contact"]["bond"]
-    data["name"] = data["name"].replace("bonded", "unbonded")
-    data["sample"]["generation"]["file"] = str(path.parent / data["sample"]["generation"]["file"])
-    out = folder / f"{data['name']}.yaml"
-    out.write_text(yaml.safe_dump(data, sort_keys=False))
-    return out
 
 
 def rate(spec: Path, runs: Path, engine: str) -> tuple[float, int, int, float, int]:

@@ -81,6 +81,15 @@ def with_engine(spec: Spec, engine: Optional[str], source: str) -> Spec:
 def result_warnings(summary: dict) -> list[str]:
     """Warnings about what a finished run's results show (the solver's own are in its stdout)."""
     out = []
+    from orchestrator.analysis.overlap import OVERLAP_WARNING, STRESS_WARNING
+
+    overlap = summary.get("generation_max_overlap") or 0.0
+    pressed = summary.get("generation_stress_ratio") or 0.0
+    if overlap > OVERLAP_WARNING or pressed > STRESS_WARNING:
+        out.append(f"CTT_WARNING generation: at its end the grains overlapped by up to {100 * overlap:.1f} % of their "
+                   f"diameter and pressed on the boundary with {pressed:.3g} times sigma3: the sample was packed "
+                   "beyond what its container admits (fewer grains, a higher porosity, or a consolidated packing "
+                   "file; docs/method.md, densification)")
     invaded = summary.get("membrane_invaded_spheres_max", 0)
     if invaded:
         out.append(f"CTT_WARNING membrane: up to {invaded} free membrane spheres sank more than one grain diameter "

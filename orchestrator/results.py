@@ -93,6 +93,8 @@ def summarize_run(run: RunDir, outputs: Outputs, stdout: Optional[str] = None) -
         raise _no_shear(run)
     summary.update(analysis.completion(outputs.table, target_strain(run), shear_done(run, stdout)))
     summary.update(unload_reload_summary(outputs.table))
+    summary.update(generation_overlap(run))
+    summary.update(generation_stress(outputs.table, run))
     if outputs.membrane is not None:
         summary.update(membrane_summary(outputs.membrane, summary))
     if outputs.bonds is not None:
@@ -100,6 +102,46 @@ def summarize_run(run: RunDir, outputs: Outputs, stdout: Optional[str] = None) -
 
         summary.update(bond_summary(outputs.bonds, outputs.bonds_installed))
     return summary
+
+
+def generation_overlap(run: RunDir) -> dict[str, Any]:
+    """The grains' largest and mean overlap at the end of generation (generated.dump), as
+    fractions of the pair's mean diameter (orchestrator.analysis.overlap); nothing without the
+    dump."""
+    import json
+
+    from orchestrator.analysis.overlap import overlap_stats
+    from orchestrator.engines.contract import GENERATED_DUMP, PLAN_JSON
+    from orchestrator.parse.dumps import read_dump
+
+    dump = run.path / GENERATED_DUMP
+    if not dump.exists():
+        return {}
+    try:
+        grains = read_dump(dump)
+        plan = json.loads((run.path / PLAN_JSON).read_text())
+    except _DAMAGED:
+        return {}
+    grains = grains[grains["step"] == grains["step"].max()]
+    box = plan.get("box") or []
+    cell = (box[1], box[3], box[5]) if plan.get("boundary") == "periodic" and len(box) == 6 else None
+    stats = overlap_stats(grains[["x", "y", "z"]].to_numpy(), grains["radius"].to_numpy(), cell)
+    return {"generation_max_overlap": stats["max_overlap"], "generation_mean_overlap": stats["mean_overlap"]}
+
+
+def generation_stress(table: pd.DataFrame, run: RunDir) -> dict[str, Any]:
+    """The largest of σa and σr over σ3 at the first row of the isotropic stage: how hard the
+    generation left the grains pressed against the boundary (1 is σ3 already; seed 000 as given
+    starts at 36)."""
+    rows = table[table["stage"] == "isotropic"]
+    try:
+        sigma3 = float(run.spec_data()["stages"]["isotropic"]["sigma3"])
+    except (CttError, KeyError, TypeError, ValueError):
+        return {}
+    if rows.empty or not sigma3 > 0:
+        return {}
+    first = rows.iloc[0]
+    return {"generation_stress_ratio": float(max(first["sigma_a"], first["sigma_r"]) / sigma3)}
 
 
 def unload_reload_summary(table: pd.DataFrame) -> dict[str, Any]:
