@@ -79,7 +79,20 @@ def test_summary_equals_values_recomputed_from_results_csv(engine_run):
     summary = json.loads((engine_run.path / "summary.json").read_text())
     # the completion fields come from the spec and the solver's output, the rest from the table
     completion = {key: summary.pop(key) for key in ("target_axial_strain", "eps_a_reached", "reached_target_strain")}
+    # the generation's figures come from generated.dump and the isotropic stage's first row
+    generation = {key: summary.pop(key) for key in ("generation_max_overlap", "generation_mean_overlap",
+                                                     "generation_stress_ratio")}
     assert summarize(table) == pytest.approx(summary, rel=1e-9)
+    from orchestrator.analysis.overlap import overlap_stats
+    from orchestrator.parse.dumps import read_dump
+
+    grains = read_dump(engine_run.path / "generated.dump")
+    stats = overlap_stats(grains[["x", "y", "z"]].to_numpy(), grains["radius"].to_numpy())
+    assert generation["generation_max_overlap"] == pytest.approx(stats["max_overlap"], rel=1e-12)
+    assert generation["generation_mean_overlap"] == pytest.approx(stats["mean_overlap"], rel=1e-12)
+    first = table[table["stage"] == "isotropic"].iloc[0]
+    assert generation["generation_stress_ratio"] == pytest.approx(max(first["sigma_a"], first["sigma_r"]) / 1.0e5)
+    assert 0 < generation["generation_max_overlap"] < 0.05  # the smoke sample is not overpacked
     assert completion["reached_target_strain"] is True and completion["target_axial_strain"] == 0.10
     assert completion["eps_a_reached"] == shear["eps_a"].max()
     i = int(shear["q"].idxmax())
