@@ -6,9 +6,11 @@
 2. Seed 003 at its own sample size (35 x 70 mm, 2618 grains, configs/seed003_*.yaml): unbonded
    (both engines), contact-bonded (LIGGGHTS: normal bonds; YADE: with a shear strength), and
    parallel-bonded (YADE: with moments), beside seed 003's Table 3 and its E = 230.8 MPa.
+3. Quasi-static evidence for every seed-003 row: the same test at half the inertia number
+   (peak q's change) and the median unbalanced force over the shear rows.
 
 Every figure is read here from the runs' summary.json, with the stamp of the measurement
-(orchestrator.core.provenance). Nine solver runs: a few minutes on two cores.
+(orchestrator.core.provenance). Fourteen solver runs: several minutes on two cores.
 
     python bench/validate_bonds.py [--runs-dir DIR] [--page docs/validation/bonds.md] [--reuse]
 """
@@ -21,6 +23,7 @@ import sys
 import time
 from pathlib import Path
 
+import pandas as pd
 import yaml
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -50,6 +53,20 @@ def unbonded(path: Path, folder: Path) -> Path:
     del data["contact"]["bond"]
     data["name"] = data["name"].replace("bonded", "unbonded")
     data["sample"]["generation"]["file"] = str(path.parent / data["sample"]["generation"]["file"])
+    out = folder / f"{data['name']}.yaml"
+    out.write_text(yaml.safe_dump(data, sort_keys=False))
+    return out
+
+
+def half_inertia(path: Path, folder: Path) -> Path:
+    """The same spec at half its inertia number (its packing file, if any, by absolute path)."""
+    data = yaml.safe_load(path.read_text())
+    shear = data["stages"]["shear"]
+    shear["inertia_number"] = 0.5 * float(shear.get("inertia_number") or 1e-4)
+    data["name"] = f"{data['name']}-half-I"
+    generation = data["sample"]["generation"]
+    if generation.get("file"):
+        generation["file"] = str(path.parent / generation["file"])
     out = folder / f"{data['name']}.yaml"
     out.write_text(yaml.safe_dump(data, sort_keys=False))
     return out
@@ -87,6 +104,8 @@ def main(argv: list[str] | None = None) -> int:
         for label, config, engine, _ in SEED003:
             runs[(label, engine)] = run_spec(CONFIGS / config, args.runs_dir, engine=engine, quiet=True,
                                              force=not args.reuse).path
+            runs[(f"{label} half I", engine)] = run_spec(half_inertia(CONFIGS / config, args.runs_dir), args.runs_dir,
+                                                         engine=engine, quiet=True, force=not args.reuse).path
     summaries = {key: json.loads((run / "summary.json").read_text()) for key, run in runs.items()}
     solvers = {engine: json.loads((run / "status.json").read_text()).get("solver_version") or "unknown"
                for (_, engine), run in runs.items()}
@@ -125,6 +144,20 @@ def main(argv: list[str] | None = None) -> int:
                     f"{fmt(s['friction_angle_peak_deg'], 1)} | {fmt(s['youngs_modulus_initial'], 1e-6)} | "
                     f"{fmt(s.get('ur_youngs_modulus_secant'), 1e-6)} | {fmt(s.get('ur_poisson_ratio_secant'), 1)} | "
                     f"{bond_cells(s)} |")
+    body += ["", "### Quasi-static evidence", "",
+             "Each seed-003 case again at half its inertia number (I = 5e-4): the change of peak q, and the median "
+             "unbalanced-force index (seed 002 Eq. 7, results.csv `unbalanced`) over the shear rows at both rates "
+             "(seed 002 takes 0.02 as quasi-static).", "",
+             "| case | engine | peak q at I (MPa) | at I/2 (MPa) | change | median unbalanced at I | at I/2 |",
+             "| --- | --- | --- | --- | --- | --- | --- |"]
+    for label, _, engine, _ in SEED003:
+        full, half = summaries[(label, engine)], summaries[(f"{label} half I", engine)]
+        unbalanced = []
+        for key in ((label, engine), (f"{label} half I", engine)):
+            table = pd.read_csv(runs[key] / "results.csv")
+            unbalanced.append(float(table[table["stage"] == "shear"]["unbalanced"].median()))
+        body.append(f"| {label} | {engine} | {fmt(full['peak_q'], 1e-6, 4)} | {fmt(half['peak_q'], 1e-6, 4)} | "
+                    f"{100 * (half['peak_q'] / full['peak_q'] - 1):+.1f} % | {unbalanced[0]:.3f} | {unbalanced[1]:.3f} |")
     body += ["", "A peak at the end of the test (εa ≈ 5 %) means the sample was still hardening. The seed-scale "
              "ν_ur are negative: over a cycle of 0.05 % the radial strain follows the Lamé wall's servo rather than "
              "the sample's elasticity (to be resolved with the seed-reproduction page, issue 19)."]
