@@ -13,6 +13,7 @@ beside :mod:`orchestrator.api`.
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass
 from typing import Any, Optional
 
@@ -108,8 +109,6 @@ def generation_overlap(run: RunDir) -> dict[str, Any]:
     """The grains' largest and mean overlap at the end of generation (generated.dump), as
     fractions of the pair's mean diameter (orchestrator.analysis.overlap); nothing without the
     dump."""
-    import json
-
     from orchestrator.analysis.overlap import overlap_stats
     from orchestrator.engines.contract import GENERATED_DUMP, PLAN_JSON
     from orchestrator.parse.dumps import read_dump

@@ -121,7 +121,7 @@ def test_liggghts_refuses_a_bond_moment(tmp_path, key):
     assert f"contact.bond.{key} = 0.001" in str(err.value) and "engine liggghts" in str(err.value)
 
 
-def test_ctt_validate_refuses_a_liggghts_bond_with_a_shear_strength_before_any_run(tmp_path):
+def test_ctt_run_refuses_a_liggghts_bond_with_a_shear_strength_before_any_run(tmp_path):
     bad = _variant(BONDED, tmp_path, lambda d: d["contact"]["bond"].update(shear_strength=1.0))
     done = subprocess.run([sys.executable, "-m", "orchestrator.cli", "run", str(bad), "--runs-dir",
                            str(tmp_path / "runs"), "--quiet"], capture_output=True, text=True, cwd=ROOT)

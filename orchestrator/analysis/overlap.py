@@ -13,7 +13,8 @@ from __future__ import annotations
 from typing import Optional
 
 import numpy as np
-from scipy.spatial import cKDTree
+
+from orchestrator.plan.packing import near_pairs
 
 #: the largest overlap after generation (fraction of the mean pair diameter) before ctt warns
 OVERLAP_WARNING = 0.05
@@ -27,20 +28,15 @@ def overlap_stats(xyz: np.ndarray, radius: np.ndarray, cell: Optional[tuple[floa
                   ) -> dict[str, float]:
     """``max_overlap`` and ``mean_overlap`` (over touching pairs) as fractions of the pair's mean
     diameter, and ``touching_pairs``; ``cell``: the sides of a periodic cell from the origin."""
-    xyz, radius = np.asarray(xyz, dtype=float), np.asarray(radius, dtype=float)
-    if len(xyz) < 2:
-        return {"max_overlap": 0.0, "mean_overlap": 0.0, "touching_pairs": 0}
-    tree = cKDTree(np.mod(xyz, cell), boxsize=cell) if cell is not None else cKDTree(xyz)
-    pairs = tree.query_pairs(2 * float(radius.max()), output_type="ndarray")
-    if len(pairs) == 0:
-        return {"max_overlap": 0.0, "mean_overlap": 0.0, "touching_pairs": 0}
-    delta = xyz[pairs[:, 1]] - xyz[pairs[:, 0]]
-    if cell is not None:
-        delta -= np.asarray(cell) * np.round(delta / np.asarray(cell))
+    radius = np.asarray(radius, dtype=float)
+    none = {"max_overlap": 0.0, "mean_overlap": 0.0, "touching_pairs": 0}
+    if len(radius) < 2:
+        return none
+    pairs, distance = near_pairs(xyz, 2 * float(radius.max()), cell)
     sum_r = radius[pairs[:, 0]] + radius[pairs[:, 1]]
-    overlap = (sum_r - np.linalg.norm(delta, axis=1)) / sum_r
+    overlap = (sum_r - distance) / sum_r
     touching = overlap[overlap > 0]
     if len(touching) == 0:
-        return {"max_overlap": 0.0, "mean_overlap": 0.0, "touching_pairs": 0}
+        return none
     return {"max_overlap": float(touching.max()), "mean_overlap": float(touching.mean()),
             "touching_pairs": int(len(touching))}

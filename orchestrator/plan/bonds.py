@@ -13,7 +13,8 @@ from dataclasses import dataclass
 from typing import Any, Optional
 
 import numpy as np
-from scipy.spatial import cKDTree
+
+from orchestrator.plan.packing import near_pairs
 
 #: bonds.json in the run directory: the bonds as installed (both engines)
 BONDS_JSON = "bonds.json"
@@ -49,24 +50,10 @@ def touching_pairs(xyz: np.ndarray, diameter: np.ndarray, gap: float,
                    cell: Optional[tuple[float, float, float]] = None) -> tuple[np.ndarray, np.ndarray]:
     """Pairs (i < j) with centre distance <= (1 + gap)(r_i + r_j), and their distances; ``cell``:
     the sides of a periodic cell whose origin is (0, 0, 0) (minimum-image distances)."""
-    xyz = np.asarray(xyz, dtype=float)
     radius = np.asarray(diameter, dtype=float) / 2
-    reach = float((1 + gap) * 2 * radius.max())
-    if cell is not None:
-        tree = cKDTree(np.mod(xyz, cell), boxsize=cell)
-    else:
-        tree = cKDTree(xyz)
-    pairs = tree.query_pairs(reach, output_type="ndarray")
-    if len(pairs) == 0:
-        return np.zeros((0, 2), dtype=int), np.zeros(0)
-    delta = xyz[pairs[:, 1]] - xyz[pairs[:, 0]]
-    if cell is not None:
-        sides = np.asarray(cell)
-        delta -= sides * np.round(delta / sides)
-    distance = np.linalg.norm(delta, axis=1)
+    pairs, distance = near_pairs(xyz, (1 + gap) * 2 * float(radius.max()), cell)
     keep = distance <= (1 + gap) * (radius[pairs[:, 0]] + radius[pairs[:, 1]])
-    order = np.lexsort((pairs[keep][:, 1], pairs[keep][:, 0]))
-    return pairs[keep][order], distance[keep][order]
+    return pairs[keep], distance[keep]
 
 
 def find_bonds(xyz: np.ndarray, diameter: np.ndarray, bond: Any,

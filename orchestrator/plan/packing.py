@@ -160,21 +160,36 @@ def _numbers(path: Path, frame: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(out)
 
 
+def near_pairs(xyz: np.ndarray, reach: float, cell: tuple[float, float, float] | None = None
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """The pairs (i < j, sorted) of centres at most ``reach`` apart and their distances; ``cell``:
+    the sides of a periodic cell from the origin (distances to the nearest image). The one pair
+    search of the packing checks, the bonds (orchestrator.plan.bonds) and the overlap figures
+    (orchestrator.analysis.overlap)."""
+    from scipy.spatial import cKDTree
+
+    xyz = np.asarray(xyz, dtype=float)
+    tree = cKDTree(np.mod(xyz, cell), boxsize=cell) if cell is not None else cKDTree(xyz)
+    pairs = tree.query_pairs(r=float(reach), output_type="ndarray")
+    if len(pairs) == 0:
+        return np.zeros((0, 2), dtype=int), np.zeros(0)
+    pairs = pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
+    delta = xyz[pairs[:, 1]] - xyz[pairs[:, 0]]
+    if cell is not None:
+        sides = np.asarray(cell, dtype=float)
+        delta -= sides * np.round(delta / sides)
+    return pairs, np.linalg.norm(delta, axis=1)
+
+
 def check_overlaps(path: Path, frame: pd.DataFrame, periodic: tuple[float, float, float] | None = None) -> None:
     """PackingError if two grains overlap by more than MAX_FILE_OVERLAP of the smaller diameter
     (``periodic``: the cell's sides, the nearest images counting)."""
-    from scipy.spatial import cKDTree
-
     xyz, d = frame[["x", "y", "z"]].to_numpy(), frame["diameter"].to_numpy()
-    tree = cKDTree(xyz, boxsize=periodic) if periodic is not None else cKDTree(xyz)
-    pairs = tree.query_pairs(r=float(d.max()), output_type="ndarray")
+    pairs, distance = near_pairs(xyz, float(d.max()), periodic)
     if len(pairs) == 0:
         return
     i, j = pairs[:, 0], pairs[:, 1]
-    delta = xyz[i] - xyz[j]
-    if periodic is not None:
-        delta -= np.asarray(periodic) * np.round(delta / np.asarray(periodic))
-    overlap = (d[i] + d[j]) / 2 - np.linalg.norm(delta, axis=1)
+    overlap = (d[i] + d[j]) / 2 - distance
     fraction = overlap / np.minimum(d[i], d[j])
     worst = int(np.argmax(fraction))
     if fraction[worst] > MAX_FILE_OVERLAP:
