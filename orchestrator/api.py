@@ -90,6 +90,12 @@ def result_warnings(summary: dict) -> list[str]:
                    f"diameter and pressed on the boundary with {pressed:.3g} times sigma3: the sample was packed "
                    "beyond what its container admits (fewer grains, a higher porosity, or a consolidated packing "
                    "file; docs/method.md, densification)")
+    from orchestrator.analysis.curves import INITIAL_FIT_POINTS
+
+    points = summary.get("initial_fit_points")
+    if isinstance(points, int) and points < INITIAL_FIT_POINTS:
+        out.append(f"CTT_WARNING initial modulus: fitted on {points} rows only (at least {INITIAL_FIT_POINTS} wanted): "
+                   "the peak came within the first rows (a finer stages.shear.output_interval)")
     invaded = summary.get("membrane_invaded_spheres_max", 0)
     if invaded:
         out.append(f"CTT_WARNING membrane: up to {invaded} free membrane spheres sank more than one grain diameter "

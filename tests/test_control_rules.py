@@ -41,18 +41,40 @@ def test_servo_moves_each_platen_away_when_its_stress_is_too_high():
 
 # ---------------------------------------------------------------- Lamé wall
 def test_lame_step_is_proportional_plus_integral():
-    step, total = lame.lame_step(2000.0, 5000.0, 1.0e-10, 0.1, -1.0, 1.0)
+    step, total = lame.lame_step(2000.0, 5000.0, 1.0e-10, 0.1, 1.0)
     assert total == 7000.0
     assert step == pytest.approx(1.0e-10 * (2000.0 + 0.1 * 7000.0))
 
 
-def test_lame_step_limits_are_explicit_and_the_sum_keeps_every_error():
-    step, total = lame.lame_step(1.0e6, 0.0, 1.0e-10, 0.1, -2.0e-5, 3.0e-5)
-    assert step == 3.0e-5 and total == 1.0e6  # upper limit; no anti-windup: the sum holds the error
-    step, _ = lame.lame_step(-1.0e6, 0.0, 1.0e-10, 0.1, -2.0e-5, 3.0e-5)
-    assert step == -2.0e-5  # the lower limit, distinct from the upper one
-    step, _ = lame.lame_step(-1.0e5, 0.0, 1.0e-10, 0.1, -2.0e-5, 3.0e-5)
-    assert step == pytest.approx(-1.1e-5)  # within the limits
+def test_lame_step_at_its_limit_stores_no_error():
+    """Anti-windup: a step limited to max_step leaves the sum as it was (a runaway wall, issue 19)."""
+    step, total = lame.lame_step(1.0e6, 0.0, 1.0e-10, 0.1, 3.0e-5)
+    assert step == 3.0e-5 and total == 0.0
+    step, total = lame.lame_step(-1.0e6, 0.0, 1.0e-10, 0.1, 3.0e-5)
+    assert step == -3.0e-5 and total == 0.0
+    step, total = lame.lame_step(-1.0e5, 0.0, 1.0e-10, 0.1, 3.0e-5)
+    assert step == pytest.approx(-1.1e-5) and total == -1.0e5  # within the limit: the sum takes it
+    # an error against the sum unwinds it even when the step is limited
+    step, total = lame.lame_step(-1.0e6, 2.0e5, 1.0e-10, 0.1, 3.0e-5)
+    assert step == -3.0e-5 and total == pytest.approx(-8.0e5)
+
+
+def test_lame_sum_alone_never_asks_for_more_than_the_limit():
+    rule = lame.LameIntegrator(1.0e-10, 0.5, 1.0e-5)
+    for _ in range(1000):
+        rule.step(1.0e5)  # a wall pressed hard for a long time
+    assert abs(1.0e-10 * 0.5 * rule.error_sum) <= 1.0e-5 * (1 + 1e-12)
+    # once the error reverses the wall comes back at once instead of running on for the stored sum
+    assert rule.step(-1.0e5) < 0
+
+
+def test_a_pressed_wall_comes_back_within_a_few_intervals_once_released():
+    """The seed-000 runaway in miniature: 200 intervals pushed beyond its limit, then the grains
+    lose contact (the error is -sigma3): with anti-windup the step turns inwards at once."""
+    rule = lame.LameIntegrator(1.0e-10, 0.1, 1.0e-6)
+    for _ in range(200):
+        assert rule.step(5.0e6) == pytest.approx(1.0e-6)
+    assert rule.step(-1.2e5) < 0
 
 
 def test_lame_integrator_accumulates_over_intervals():
@@ -60,7 +82,7 @@ def test_lame_integrator_accumulates_over_intervals():
     steps = [rule.step(e) for e in (1000.0, -400.0, 200.0)]
     assert rule.error_sum == pytest.approx(800.0)
     assert steps == pytest.approx([1.0e-10 * (1000 + 500), 1.0e-10 * (-400 + 300), 1.0e-10 * (200 + 400)])
-    assert (rule.lower, rule.upper) == (-1.0, 1.0)
+    assert rule.max_step == 1.0
     assert lame.step_speed(1.0e-6, 50, 2.0e-6) == pytest.approx(1.0e-6 / 1.0e-4)
 
 

@@ -13,7 +13,7 @@ from orchestrator.api import render_spec
 from orchestrator.control.membrane import pressure_coefficient
 from orchestrator.core.templating import PACKAGED_DIR, num
 from orchestrator.engines import contract, engine
-from orchestrator.engines.liggghts.context import clamp, deck_context
+from orchestrator.engines.liggghts.context import clamp, deck_context, pi_expressions
 from orchestrator.plan.membrane import membrane_setup
 from orchestrator.plan.prepare import prepare
 from orchestrator.spec.loading import load_spec, rebuild, spec_to_dict
@@ -114,11 +114,12 @@ def test_the_numbers_moved_from_the_template_keep_their_values():
     assert context["approach_time"] == plan.approach_steps * plan.timestep
     assert context["samples_per_interval"] * context["sample_every"] == plan.control_interval
     assert context["section_factor"] == math.pi and context["lateral_factor"] == 2 * math.pi
-    assert context["lame_increment"] == clamp(f"{num(plan.lame_step)}*(v_perr+{num(plan.lame_integral)}*v_perr_int)",
-                                              plan.max_wall_step)
+    assert context["lame_rule"] == pi_expressions("v_perr", "v_perr_int", plan.lame_step, plan.lame_integral,
+                                                  plan.max_wall_step)
     assert context["iso_budget_steps"] == plan.iso_max_chunks * plan.control_interval
     deck = _deck(spec)
-    assert f"variable R equal $(v_R+{context['lame_increment']})" in deck
+    assert f"variable R equal $(v_R+{context['lame_rule']['output']})" in deck
+    assert f"variable perr_int equal $({context['lame_rule']['accept_sum']})" in deck
     assert f"variable vtop equal {context['platen_velocity_top']}" in deck
 
 

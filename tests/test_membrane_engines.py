@@ -24,11 +24,11 @@ from orchestrator.spec.loading import SpecError, load_spec, parse_spec, rebuild,
 from .conftest import ENGINE_MARKS, MEMBRANE_RUNS, ROOT, _shared_runs, membrane_pair
 
 MEMBRANE = ROOT / "configs" / "smoke_membrane.yaml"
-#: Bond strengths (Pa) that break a few bonds of the smoke membrane without tearing it open. The
-#: largest bond tension of the intact smoke membrane in LIGGGHTS is 0.18 N up to 10 % strain
-#: (2.25e5 Pa, 0.175 N: a few bonds break; 1.9e5 Pa, 0.148 N: the membrane tears and a grain
-#: escapes); YADE's lattice, 1.5 times stiffer in-plane (shear springs), breaks bonds at 0.137 N.
-WEAK_BONDS = {"liggghts": 2.25e5, "yade": 1.75e5}
+#: Bond strengths (Pa) that break a few bonds of the smoke membrane without tearing it open, on
+#: the frictionless-compacted sample of issue 19's generation (measured up to 10 % strain):
+#: LIGGGHTS 2.0e5 Pa breaks none, 1.9e5 Pa breaks 12 bonds; YADE, whose lattice is stiffer
+#: in-plane (shear springs), 1.5e5 Pa breaks 7; every grain is kept in both.
+WEAK_BONDS = {"liggghts": 1.9e5, "yade": 1.5e5}
 ENGINES = [pytest.param(e, marks=[m, pytest.mark.solver]) for e, m in ENGINE_MARKS.items()]
 
 

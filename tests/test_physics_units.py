@@ -94,6 +94,7 @@ def test_the_isotropic_stage_starts_on_the_control_grid():
     generation = deck.split('print "CTT_STAGE generation"')[1].split('print "CTT_STAGE isotropic"')[0]
     loops = int(re.search(r"variable k loop (\d+)", generation).group(1))
     runs = [int(n) for n in re.findall(r"^run\s+(\d+)", generation, re.M)]
-    assert loops == chunks and len(runs) == 2  # the growth chunk (looped) and the settling run
-    assert (loops * runs[0] + runs[1]) % plan.control_interval == 0
+    # the growth chunk (looped), the settling run, then the stillness test's control intervals
+    assert loops == chunks and len(runs) == 3 and runs[2] == plan.control_interval
+    assert runs[0] % plan.control_interval == 0 and (loops * runs[0] + runs[1]) % plan.control_interval == 0
     assert loops * runs[0] + runs[1] == plan.growth_steps + plan.settle_steps

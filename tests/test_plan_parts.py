@@ -10,9 +10,10 @@ import pytest
 from orchestrator.plan.build import make_plan
 from orchestrator.plan.contact import contact_law, pair_tables
 from orchestrator.plan.gains import servo
-from orchestrator.plan.geometry import GRAVITY_LOOSE_FRACTION, geometry
+from orchestrator.plan.geometry import GRAVITY_LOOSE_FRACTION, GROWTH_PACKING_MARGIN, geometry, wall_packing_fraction
 from orchestrator.plan.sizes import grains
-from orchestrator.plan.timing import schedule, shear_rate, time_step
+from orchestrator.plan.timing import (EARLY_ROWS, EARLY_STRAIN, GROWTH_PER_CRITICAL_STEP, SETTLE_DRAG_INTERVALS,
+                                     SETTLE_MAX_OVERLAP, SETTLE_SPEED_FRACTION, schedule, shear_rate, time_step)
 from orchestrator.spec.loading import load_spec, merge, parse_spec, spec_to_dict
 
 from .conftest import SMOKE
@@ -49,11 +50,45 @@ def test_time_rates_and_schedule():
     assert rate * math.sqrt(g.m_mean / (spec.stages.isotropic.sigma3 * g.d_mean)) == pytest.approx(inertia)
     geo = geometry(spec, g)
     ctl = servo(spec, g, law.stiffness_ref, law.critical_timestep, dt, geo.radius0)
-    stages = schedule(spec, g, geo, rate, dt, ctl.control_interval, ctl.crossing_time, ctl.max_wall_speed)
+    stages = schedule(spec, g, geo, rate, dt, ctl.control_interval, ctl.crossing_time, ctl.max_wall_speed,
+                      law.critical_timestep)
     assert [p["direction"] for p in stages.shear_phases] == [1, -1, 1]
     assert sum(p["chunks"] for p in stages.shear_phases) == stages.shear_chunks
     assert stages.shear_steps == stages.shear_chunks * ctl.control_interval
     assert stages.output_steps % ctl.control_interval == 0 and stages.snapshot_steps % stages.output_steps == 0
+    # the dense first rows: 20 over the first 0.1 % (at most one per control interval), within phase 1
+    per_row = EARLY_STRAIN / EARLY_ROWS / (rate * dt)
+    assert stages.early_output_steps % ctl.control_interval == 0
+    assert stages.early_output_steps == max(ctl.control_interval, math.ceil(per_row / ctl.control_interval)
+                                            * ctl.control_interval)
+    assert 0 < stages.early_chunks <= stages.shear_phases[0]["chunks"]
+    # growth at its own rate, whatever the shear rate: 5e-4 ln r per critical step
+    assert stages.growth_rate == pytest.approx(GROWTH_PER_CRITICAL_STEP / law.critical_timestep)
+    faster = _with({"stages": {"shear": {"inertia_number": 1e-2}}})
+    g2 = grains(faster)
+    stages2 = schedule(faster, g2, geometry(faster, g2), shear_rate(faster, g2)[0], dt, ctl.control_interval,
+                       ctl.crossing_time, ctl.max_wall_speed, law.critical_timestep)
+    assert stages2.growth_steps == stages.growth_steps
+    assert stages.settle_speed == pytest.approx(SETTLE_SPEED_FRACTION * g.d_mean * GROWTH_PER_CRITICAL_STEP
+                                                / law.critical_timestep)
+    assert stages.settle_overlap == pytest.approx(SETTLE_MAX_OVERLAP * g.d_min) and stages.settle_max_chunks > 0
+    assert stages.settle_drag == pytest.approx([t.mass / (SETTLE_DRAG_INTERVALS * ctl.control_interval * dt)
+                                                for t in g.sizes])
+
+
+def test_an_overfilled_cylinder_grows_in_a_taller_column():
+    """Seed 000's 2902 balls in 36 x 80 mm ask 0.611 where walls 11 grains apart admit 0.599
+    (Benyahia & O'Neill): the grains grow in a column that holds them at 0.97 of that."""
+    assert wall_packing_fraction(11.25) == pytest.approx(1 - (0.390 + 1.740 / 12.39**2))
+    assert wall_packing_fraction(1e9) == pytest.approx(0.61)
+    spec = _with({"particles": {"porosity": 0.36}})
+    g = grains(spec)
+    geo = geometry(spec, g)
+    fraction = g.solid_volume / (math.pi * geo.radius0**2 * geo.column_height)
+    assert geo.column_height > spec.sample.height
+    assert fraction == pytest.approx(GROWTH_PACKING_MARGIN * wall_packing_fraction(2 * geo.radius0 / g.d_mean))
+    loose = _with({"particles": {"porosity": 0.5}})
+    assert geometry(loose, grains(loose)).column_height == loose.sample.height
 
 
 def test_servo_caps_the_lame_loop_gain_and_a_gravity_column_holds_the_grains():

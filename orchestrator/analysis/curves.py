@@ -2,8 +2,11 @@
 
 Compression positive. Definitions:
 - φ_peak = asin((σ1 - σ3)/(σ1 + σ3)) at peak q, with σ1 = σa, σ3 = σr.
-- E_initial: least-squares slope of q against εa over the initial part (q ≤ half the peak,
-  before the peak; at least three points). Seed 003 Eq. 1: E = Δσa/Δεa (σ3 constant).
+- E_initial: the initial tangent, the least-squares slope of q against εa over the first rows,
+  up to q = ``INITIAL_Q_FRACTION`` of the peak (where the curve is still straight; the shear
+  stage writes its first rows densely for this, orchestrator.plan.timing.EARLY_ROWS), and at
+  least ``INITIAL_FIT_POINTS`` rows (a warning when fewer were written before the peak).
+  Seed 003 Eq. 1: E = Δσa/Δεa (σ3 constant). The summary records the rows and the strain range.
 - E50: secant modulus q50/εa(q50) at half the peak deviator.
 - ν: seed 003 Eq. 2 as it should read, ν = -Δεr/Δεa = (1 - Δεv/Δεa)/2 over the same initial
   part. (The seed prints ½(Δεx + Δεy)/Δεa, which lacks the minus sign of the lateral strains.)
@@ -22,6 +25,10 @@ import numpy as np
 import pandas as pd
 
 MIN_FIT_POINTS = 3
+#: the initial modulus is fitted up to this fraction of the peak deviator ...
+INITIAL_Q_FRACTION = 0.25
+#: ... on at least this many rows
+INITIAL_FIT_POINTS = 8
 
 
 def shear_rows(table: pd.DataFrame) -> pd.DataFrame:
@@ -40,13 +47,14 @@ def virgin_mask(eps_a: np.ndarray) -> np.ndarray:
 
 
 def _initial_window(shear: pd.DataFrame, i_peak: int) -> pd.DataFrame:
+    """The rows of the initial-modulus fit: the contiguous first rows before q first exceeds
+    INITIAL_Q_FRACTION of the peak (a curve that softens and hardens again must not add late
+    rows), extended to INITIAL_FIT_POINTS rows where fewer lie there (never past the peak)."""
     q_peak = shear["q"].iloc[i_peak]
-    # the contiguous initial part: rows before q first exceeds half the peak (a curve that softens
-    # and hardens again must not add its late rows below half the peak)
-    above = np.nonzero(shear["q"].to_numpy()[: i_peak + 1] > 0.5 * q_peak)[0]
+    above = np.nonzero(shear["q"].to_numpy()[: i_peak + 1] > INITIAL_Q_FRACTION * q_peak)[0]
     window = shear.iloc[: int(above[0]) if len(above) else i_peak + 1]
-    if len(window) < MIN_FIT_POINTS:  # coarse output: the first rows (not the curve up to the peak)
-        window = shear.iloc[:MIN_FIT_POINTS]
+    if len(window) < INITIAL_FIT_POINTS:
+        window = shear.iloc[: max(MIN_FIT_POINTS, min(INITIAL_FIT_POINTS, i_peak + 1))]
     return window
 
 
@@ -121,6 +129,7 @@ def summarize(table: pd.DataFrame) -> dict[str, Any]:
         "porosity_final": float(every["porosity"].iloc[-1]),
         "sigma_r_mean": float(every["sigma_r"].mean()),
         "initial_fit_points": int(len(window)),
+        "initial_fit_eps_a_max": float(window["eps_a"].max()),
     }
 
 

@@ -7,29 +7,32 @@ Once per control interval the lateral wall's radius changes by
     S     += e                                      (the integral term: the sum of the errors)
     dR     = limit(lame_step (e + lame_integral S)) (limited to [lower, upper])
 
-LIGGGHTS re-creates the wall at R + dR at once; YADE moves its panels at the constant speed that
-covers dR over the next interval (:func:`step_speed`). The sum S grows by every error, whether or
-not the step was limited: no anti-windup yet. orchestrator.control.pi's rule (the periodic
-cell's) removes the runaway of an overfilled seed-000 sample (measured: its isotropic stage then
-converges within one output interval, from a wall force of 36 σ3), but it also moves where the
-isotropic stage ends, hence the phase of the first shear rows, and the E_i of the smoke tests
-(three or four rows) moves with it; it waits for the denser early shear rows of issue 21.
+with e the interval's mean radial stress error and S the sum of the accepted errors: the
+proportional-integral rule of orchestrator.control.pi with its anti-windup (the sum takes an
+error only while the step it gives is within ±max_wall_step, or when the error unwinds it, and
+never asks alone for more than that step). An overfilled generation, whose wall runs outwards at
+its speed limit, therefore no longer stores an error that would keep the wall running away after
+the grains have lost contact with it (issue 19, seed 000 at full scale).
+
+LIGGGHTS re-creates the wall at R + dR at once (the deck evaluates the same rule,
+orchestrator.engines.liggghts.context.pi_expressions); YADE moves its panels at the constant
+speed that covers dR over the next interval (:func:`step_speed`).
 """
 
 
-def limit(value, lower, upper):
-    """``value`` limited to [lower, upper]."""
-    return max(lower, min(upper, value))
+try:
+    from orchestrator.control.pi import pi_output
+except ImportError:  # pragma: no cover - exercised by the YADE driver
+    from ctt_control_pi import pi_output  # type: ignore[no-redef]
 
 
-def lame_step(error, error_sum, step_gain, integral_gain, lower, upper):
+def lame_step(error, error_sum, step_gain, integral_gain, max_step):
     """One Lamé update: (dR, the new error sum).
 
-    ``error``: mean radial stress minus sigma3 (Pa); ``error_sum``: the sum of the previous
+    ``error``: mean radial stress minus sigma3 (Pa); ``error_sum``: the sum of the accepted
     errors; ``step_gain``: m/Pa (the plan's lame_step); ``integral_gain``: weight of the sum (the
-    plan's lame_integral); ``lower``/``upper``: the limits of dR (m; ±max_wall_step today)."""
-    error_sum = error_sum + error
-    return limit(step_gain * (error + integral_gain * error_sum), lower, upper), error_sum
+    plan's lame_integral); ``max_step``: the limit of |dR| (m; the plan's max_wall_step)."""
+    return pi_output(error, error_sum, step_gain, integral_gain, max_step)
 
 
 def step_speed(step, steps, timestep):
@@ -43,11 +46,10 @@ class LameIntegrator(object):
     def __init__(self, step_gain, integral_gain, max_step):
         self.step_gain = step_gain
         self.integral_gain = integral_gain
-        self.lower, self.upper = -max_step, max_step
+        self.max_step = max_step
         self.error_sum = 0.0
 
     def step(self, error):
-        """dR for this interval's error (and the error added to the sum)."""
-        dr, self.error_sum = lame_step(error, self.error_sum, self.step_gain, self.integral_gain,
-                                       self.lower, self.upper)
+        """dR for this interval's error (the sum updated by the anti-windup rule)."""
+        dr, self.error_sum = lame_step(error, self.error_sum, self.step_gain, self.integral_gain, self.max_step)
         return dr

@@ -41,7 +41,7 @@ def liggghts_growth(growth_steps, control_interval, max_chunks):
     ``max_chunks`` equal runs of whole control intervals where possible; the runs' rounding
     remainder is settled at full size, so that the isotropic stage starts on the control grid."""
     runs = max(1, min(max_chunks, growth_steps // control_interval))
-    per_run = growth_steps // runs
+    per_run = max(1, growth_steps // runs // control_interval) * control_interval
     return runs, per_run, growth_steps - runs * per_run
 
 
@@ -77,3 +77,13 @@ def shear_schedule(phases, strain_rate, height0):
 def due(step, every):
     """An output falls on this step (every ``every`` steps, counted from step 0)."""
     return step % every == 0
+
+
+def row_due(step, shear_start, output_steps, early_output_steps, early_chunks, control_interval):
+    """A shear-stage row (table, contact forces, membrane) falls on this step: every
+    ``early_output_steps`` steps up to the end of the dense first rows (``shear_start`` plus
+    ``early_chunks`` control intervals), then every ``output_steps`` (both counted from step 0,
+    as LIGGGHTS' fix print counts)."""
+    if early_chunks and step <= shear_start + early_chunks * control_interval:
+        return step % early_output_steps == 0
+    return step % output_steps == 0

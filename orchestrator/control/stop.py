@@ -34,3 +34,12 @@ def membrane_done(stress_top, stress_bottom, sigma3, tolerance, settled, unbalan
     if not (near(0.5 * (stress_top + stress_bottom), sigma3, tolerance) and settled):
         return False
     return _value(unbalanced) < max_unbalanced
+
+
+def generation_settled(rms_speed, max_speed, overlap, max_overlap):
+    """The generated grains are still: their r.m.s. speed (m/s) below ``max_speed`` and the
+    largest grain-grain overlap (m) below ``max_overlap`` (a function is called only when the
+    speed passes). The LIGGGHTS decks test the same in templates/liggghts/_settle.j2."""
+    if not rms_speed < max_speed:
+        return False
+    return _value(overlap) < max_overlap

@@ -95,6 +95,11 @@ BOND_BROKEN = "CTT_BOND_BROKEN"
 #: last interval's stresses and unbalanced force
 ISOTROPIC_FAILED = ("ERROR: isotropic stage did not converge within stages.isotropic.max_steps "
                     "(the stresses or the unbalanced force stayed outside their tolerance)")
+#: the generation's grains did not come to rest within their settling budget (plan.settle_max_chunks)
+GENERATION_FAILED = ("ERROR: generation did not settle within its step budget (the grains kept moving or "
+                     "overlapping beyond the plan's settle_speed or settle_overlap)")
+#: the generation settled: ``CTT_GENERATION_SETTLED step <n> rms speed <m/s> largest overlap <m>``
+GENERATION_SETTLED = "CTT_GENERATION_SETTLED"
 #: wall-clock stamps at stage boundaries (YADE; bench/bench_membrane.py)
 CLOCK = "CTT_CLOCK"
 #: the stages, in order (membrane only with the membrane boundary)
@@ -122,5 +127,6 @@ def as_data() -> dict[str, Any]:
         "membrane_force_columns": MEMBRANE_FORCE_COLUMNS,
         "markers": {"stage": STAGE, "done": DONE, "warning": WARNING, "isotropic_done": ISOTROPIC_DONE,
                     "membrane_installed": MEMBRANE_INSTALLED, "membrane_done": MEMBRANE_DONE,
-                    "bond_broken": BOND_BROKEN, "clock": CLOCK, "isotropic_failed": ISOTROPIC_FAILED},
+                    "bond_broken": BOND_BROKEN, "clock": CLOCK, "isotropic_failed": ISOTROPIC_FAILED,
+                    "generation_failed": GENERATION_FAILED, "generation_settled": GENERATION_SETTLED},
     }

@@ -86,6 +86,13 @@ class Plan:
     initial_scale: float
     growth_steps: int
     settle_steps: int
+    #: then at most settle_max_chunks control intervals until the grains are still: r.m.s. speed
+    #: below settle_speed (m/s) and no grain-grain overlap above settle_overlap (m); else the run fails
+    settle_max_chunks: int
+    settle_speed: float
+    settle_overlap: float
+    growth_rate: float  # d(ln r)/dt of the radius growth (1/s; 0 without growth)
+    settle_drag: list[float]  # each size class's viscous drag b (N s/m) while the generation settles
     gravity: bool
     approach_steps: int
     approach_clearance: float
@@ -100,6 +107,10 @@ class Plan:
     shear_phases: list[dict[str, int]]
     output_steps: int
     snapshot_steps: int
+    #: the dense first rows of shear (timing.EARLY_ROWS): every early_output_steps steps over the
+    #: first early_chunks control intervals (0: the output interval is already that dense)
+    early_output_steps: int
+    early_chunks: int
     notes: list[str] = field(default_factory=list)
 
     def to_dict(self) -> dict[str, Any]:
@@ -116,7 +127,8 @@ def make_plan(spec: Spec, classes: list[tuple[float, int]] | None = None) -> Pla
     geo = geometry(spec, g)
     strain_rate, inertia = shear_rate(spec, g)
     ctl = servo(spec, g, law.stiffness_ref, law.critical_timestep, dt, geo.radius0, strain_rate)
-    stages = schedule(spec, g, geo, strain_rate, dt, ctl.control_interval, ctl.crossing_time, ctl.max_wall_speed)
+    stages = schedule(spec, g, geo, strain_rate, dt, ctl.control_interval, ctl.crossing_time, ctl.max_wall_speed,
+                      law.critical_timestep)
     control = ctl.control_interval
     return Plan(
         boundary=spec.boundary.type, n_particles=g.n, sizes=g.sizes, wall_type=g.wall_type, n_types=g.wall_type, d_mean=g.d_mean, d_min=g.d_min,
@@ -136,9 +148,12 @@ def make_plan(spec: Spec, classes: list[tuple[float, int]] | None = None) -> Pla
         platen_gain=ctl.platen_gain,
         cell_gain=ctl.cell_gain, cell_integral=ctl.cell_integral, cell_max_rate=ctl.cell_max_rate,
         initial_scale=stages.initial_scale, growth_steps=stages.growth_steps, settle_steps=stages.settle_steps,
+        settle_max_chunks=stages.settle_max_chunks, settle_speed=stages.settle_speed,
+        settle_overlap=stages.settle_overlap, growth_rate=stages.growth_rate, settle_drag=stages.settle_drag,
         gravity=geo.gravity, approach_steps=stages.approach_steps, approach_clearance=geo.approach_clearance,
         sigma3=spec.stages.isotropic.sigma3, iso_max_chunks=stages.iso_max_chunks,
         strain_rate=strain_rate, inertia_number=inertia, shear_steps=stages.shear_steps,
         shear_chunks=stages.shear_chunks, shear_phases=stages.shear_phases,
-        output_steps=stages.output_steps, snapshot_steps=stages.snapshot_steps, notes=notes + ctl.notes,
+        output_steps=stages.output_steps, snapshot_steps=stages.snapshot_steps,
+        early_output_steps=stages.early_output_steps, early_chunks=stages.early_chunks, notes=notes + ctl.notes,
     )

@@ -2,7 +2,17 @@
 
 A gravity deposition starts from a loose column: its height holds the grains' volume at the solid
 fraction ``GRAVITY_LOOSE_FRACTION`` in the volume the grain centres can reach (radius R − d_max/2,
-height H − d_max), and at least the sample height. The box leaves room for the lateral wall to
+height H − d_max), and at least the sample height.
+
+Radius growth grows the grains inside the wall and between the platens at their initial places. A
+random packing of spheres in a cylinder D across is looser than in bulk: Benyahia & O'Neill (2005,
+Part. Sci. Technol. 23:169) give its porosity as ε_w = 0.390 + 1.740 / (D/d + 1.140)² (d: the
+number-mean diameter here, a conservative choice for a mix, which packs denser). Grown beyond
+1 − ε_w the grains can only overlap (seed 000's 2902 balls in 36 × 80 mm ask 0.611 against
+0.599 there: the wall then carried 40 σ3). The grains are therefore grown in a column of at least
+the sample height that holds them at ``GROWTH_PACKING_MARGIN`` (1 − ε_w); the isotropic servo
+brings the platens down onto them. A sample asked at or below that fraction grows in its own
+height. The box leaves room for the lateral wall to
 expand by ``WALL_MAX_EXPANSION`` plus two largest grains; the platens span 98 % of it.
 
 A periodic cell (boundary ``periodic``) is the box itself, [0, width]² × [0, height], with no
@@ -23,6 +33,9 @@ from orchestrator.spec.model import Spec
 #: that grain centres can reach (radius R - d_max/2, height H - d_max): random sequential
 #: addition of full-size spheres stalls well below 0.38 in a narrow cylinder.
 GRAVITY_LOOSE_FRACTION = 0.25
+#: Radius growth fills its column to at most this fraction of the wall-corrected random packing
+#: fraction 1 − ε_w (below it the grown grains are loose and carry no load).
+GROWTH_PACKING_MARGIN = 0.97
 #: The simulation box leaves room for this radial expansion of the lateral wall.
 WALL_MAX_EXPANSION = 0.5
 
@@ -40,6 +53,19 @@ class Geometry:
     approach_clearance: float  # the top platen stops this far above the highest grain centre (gravity)
 
 
+def wall_packing_fraction(diameter_ratio: float) -> float:
+    """1 − ε_w: the solid fraction of a random packing of spheres in a cylinder ``diameter_ratio``
+    = D/d grains across (Benyahia & O'Neill 2005)."""
+    return 1.0 - (0.390 + 1.740 / (diameter_ratio + 1.140) ** 2)
+
+
+def growth_column(radius0: float, height: float, grains: Grains) -> float:
+    """The column the grains grow in: the sample height, or taller when the grains would fill it
+    beyond ``GROWTH_PACKING_MARGIN`` times the wall-corrected packing fraction."""
+    fraction = GROWTH_PACKING_MARGIN * wall_packing_fraction(2 * radius0 / grains.d_mean)
+    return max(height, grains.solid_volume / (fraction * math.pi * radius0**2))
+
+
 def geometry(spec: Spec, grains: Grains) -> Geometry:
     s = spec.sample
     if spec.boundary.type == "periodic":
@@ -53,6 +79,8 @@ def geometry(spec: Spec, grains: Grains) -> Geometry:
     if gravity:
         reach = math.pi * (radius0 - d_max / 2) ** 2
         column = max(s.height, grains.solid_volume / (GRAVITY_LOOSE_FRACTION * reach) + d_max)
+    elif s.generation.method == "radius_growth":
+        column = growth_column(radius0, s.height, grains)
     margin = 2 * d_max
     half = radius0 * (1 + WALL_MAX_EXPANSION) + margin
     box = [-half, half, -half, half, -margin - d_max, column + 2 * margin]

@@ -60,6 +60,7 @@ METRICS: dict[str, tuple[str, str, str, float]] = {
     "porosity_final": ("porosity at end of shear n_end", "-", "-", 1.0),
     "sigma_r_mean": ("mean radial stress σr during shear", "Pa", "kPa", 1e-3),
     "initial_fit_points": ("points in the initial-modulus fit", "count", "count", 1.0),
+    "initial_fit_eps_a_max": ("largest εa in the initial-modulus fit", "-", "%", 100.0),
 }
 
 MISFIT_COLUMNS = [

@@ -179,7 +179,7 @@ def spec_to_dict(spec: Spec) -> dict[str, Any]:
 #: keys added to the spec model after specs without them were run: left out of the hash while
 #: unset (None), so that a spec that does not use them keeps its hash, its run directory's name
 #: and its finished runs across the upgrade
-UNHASHED_WHEN_UNSET = (("sample", "width"), ("contact", "bond"))
+UNHASHED_WHEN_UNSET = (("sample", "width"), ("contact", "bond"), ("sample", "generation", "growth_rate"))
 
 
 def identity_data(data: dict[str, Any]) -> dict[str, Any]:

@@ -275,6 +275,11 @@ class Generation(Strict):
     preparation_friction: Annotated[Optional[NonNegative],
                                     doc("Grain–grain friction coefficient during generation (0 gives a denser "
                                         "packing); absent: contact.friction.", DIMENSIONLESS)] = None
+    growth_rate: Annotated[Optional[Positive],
+                           doc("Radius growth rate d(ln r)/dt (method 'radius_growth' only); absent: 5e-4 per "
+                               "critical time step, so that a contact's overlap grows by about a thousandth of "
+                               "a diameter per contact duration, whatever the shear rate. The grains then "
+                               "settle until they are still (docs/method.md, Generation).", "1/s")] = None
 
     @model_validator(mode="after")
     def _check(self) -> "Generation":
@@ -282,6 +287,8 @@ class Generation(Strict):
             fail("file", None, "a CSV path (columns x, y, z, diameter in m), required for method 'file'")
         if self.method != "file" and self.file is not None:
             fail("file", str(self.file), "nothing unless method is 'file'")
+        if self.method != "radius_growth" and self.growth_rate is not None:
+            fail("growth_rate", self.growth_rate, "nothing unless method is 'radius_growth'")
         return self
 
 

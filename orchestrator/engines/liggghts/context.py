@@ -44,6 +44,8 @@ MEMBRANE_TABLE_VARIABLES = {"step": "tstep", "axial_force": "maxial", "intact_bo
 #: LIGGGHTS names a local dump's columns after the compute (pair/gran/local, c_pgs[i]) and cannot
 #: rename them: their names in the output contract (Engine.dump_columns)
 DUMP_COLUMNS = {f"c_pgs[{i}]": name for i, name in enumerate(contract.CONTACT_COLUMNS, start=1)}
+#: compute pgs's last column, after the contract's: the contact's overlap (m), for the settling test
+OVERLAP_COLUMN = f"c_pgs[{len(contract.CONTACT_COLUMNS) + 1}]"
 #: The input files the deck reads (written by orchestrator.engines.liggghts.render).
 INPUTS = {"data": "particles.data", "bottom_mesh": "bot.stl", "top_mesh": "top.stl", "bond_coeffs": "bond_coeffs.in"}
 
@@ -165,8 +167,11 @@ def _growth(plan: Plan) -> dict[str, Any]:
     chunks, chunk_steps, remainder = schedule.liggghts_growth(plan.growth_steps, plan.control_interval, GROWTH_CHUNKS)
     settle_run_steps = plan.settle_steps + remainder
     sizes = [{"type_id": t.type_id, "diameter": t.diameter, "initial_diameter": t.diameter * plan.initial_scale,
-              "growth": t.diameter * (1 - plan.initial_scale)} for t in plan.sizes]
+              "growth": t.diameter * (1 - plan.initial_scale),
+              "drag_scale": plan.settle_drag[i] / plan.settle_drag[0]}  # fix viscous' scale of the type
+             for i, t in enumerate(plan.sizes)]
     return {"growth_chunks": chunks, "growth_chunk_steps": chunk_steps, "settle_run_steps": settle_run_steps,
+            "settle_budget_steps": plan.settle_max_chunks * plan.control_interval, "overlap_column": OVERLAP_COLUMN,
             "sizes": sizes}
 
 
@@ -176,9 +181,9 @@ def _servos(plan: Plan) -> dict[str, Any]:
     sigma3, gain, cap = num(plan.sigma3), num(plan.platen_gain), plan.max_wall_speed
     sample_every = schedule.sample_period(plan.control_interval, SAMPLE_EVERY)
     return {
-        # the Lamé wall's radius step per control interval (orchestrator/plan/lame.py)
-        "lame_increment": clamp(f"{num(plan.lame_step)}*(v_perr+{num(plan.lame_integral)}*v_perr_int)",
-                                plan.max_wall_step),
+        # the Lamé wall's radius step per control interval (orchestrator/control/lame.py: the PI rule
+        # of orchestrator/control/pi.py with its anti-windup)
+        "lame_rule": pi_expressions("v_perr", "v_perr_int", plan.lame_step, plan.lame_integral, plan.max_wall_step),
         "platen_velocity_top": clamp(f"{gain}*(f_avp[1]-{sigma3})", cap),
         "platen_velocity_bottom": clamp(f"{gain}*(f_avp[2]-{sigma3})", cap),
         # while the membrane settles, both platens move by the mean stress error
@@ -191,8 +196,12 @@ def _shear(plan: Plan) -> dict[str, Any]:
     """The shear stage in the bottom platen's frame: the frame velocity per unit height, -ε̇/2 (the
     symmetric test's platens move at ∓ε̇ h0/2), for the start and for each phase's direction."""
     phases = [{"chunks": p["chunks"], "direction": p["direction"],
-               "frame_rate": -0.5 * plan.strain_rate * p["direction"]} for p in plan.shear_phases]
-    return {"frame_rate": -0.5 * plan.strain_rate, "shear_phases": phases}
+               "frame_rate": -0.5 * plan.strain_rate * p["direction"],
+               # the first phase's intervals after the dense first rows
+               "rest_chunks": p["chunks"] - (plan.early_chunks if i == 0 else 0)}
+              for i, p in enumerate(plan.shear_phases)]
+    first = plan.early_output_steps if plan.early_chunks else plan.output_steps
+    return {"frame_rate": -0.5 * plan.strain_rate, "shear_phases": phases, "first_row_steps": first}
 
 
 def deck_context(spec_dict: dict[str, Any], plan: Plan, n_grains: int, spec_hash: str,

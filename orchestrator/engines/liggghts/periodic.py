@@ -49,8 +49,9 @@ def periodic_context(spec_dict: dict[str, Any], plan: Plan, n_grains: int, spec_
     sample_every = schedule.sample_period(plan.control_interval, SAMPLE_EVERY)
     phases = [{"chunks": p["chunks"], "direction": p["direction"],
                # the axial velocity gradient per h0/lz: control.cell.axial_rate with h0 = h = 1
-               "axial_coefficient": cell.axial_rate(plan.strain_rate, p["direction"], 1.0, 1.0)}
-              for p in plan.shear_phases]
+               "axial_coefficient": cell.axial_rate(plan.strain_rate, p["direction"], 1.0, 1.0),
+               "rest_chunks": p["chunks"] - (plan.early_chunks if i == 0 else 0)}
+              for i, p in enumerate(plan.shear_phases)]
     return {
         "name": spec_dict["name"], "spec_hash": spec_hash, "plan": plan,
         **_contact_types(spec_dict, plan, None), "bonds": bond_deck(bonds),
@@ -59,6 +60,7 @@ def periodic_context(spec_dict: dict[str, Any], plan: Plan, n_grains: int, spec_
         "generation": spec_dict["sample"]["generation"]["method"],
         **_growth(plan),
         "servo": servo_expressions(plan), "shear_phases": phases,
+        "first_row_steps": plan.early_output_steps if plan.early_chunks else plan.output_steps,
         "sample_every": sample_every, "samples_per_interval": plan.control_interval // sample_every,
         "iso_tolerance": iso["tolerance"], "iso_max_unbalanced": iso["max_unbalanced"],
         "iso_budget_steps": plan.iso_max_chunks * plan.control_interval,

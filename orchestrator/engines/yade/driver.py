@@ -222,6 +222,21 @@ def kinetic_energy():
     return sum(0.5 * O.bodies[i].state.mass * O.bodies[i].state.vel.squaredNorm() for i in range(N))
 
 
+def rms_speed():
+    """The grains' r.m.s. speed sqrt(2 KE / M) (m/s)."""
+    mass = sum(O.bodies[i].state.mass for i in range(N))
+    return math.sqrt(2 * kinetic_energy() / mass)
+
+
+def max_overlap():
+    """The largest overlap (m) of two touching grains (membrane spheres and walls left out)."""
+    deepest = 0.0
+    for inter in O.interactions:
+        if inter.isReal and inter.id1 < N and inter.id2 < N:
+            deepest = max(deepest, inter.geom.penetrationDepth)
+    return deepest
+
+
 def unbalanced_estimate():
     """Stopping estimate of seed 002 Eq. 7 (control.unbalance, as in the LIGGGHTS deck)."""
     r, h = radius(), z_top() - z_bottom()
@@ -617,7 +632,6 @@ def cell_isotropic():
     (control.cell), then, unless it passed, the servo's new rates: the order of the LIGGGHTS deck.
     Returns the servo, whose error sums the shear stage continues."""
     say("%s isotropic" % C["markers"]["stage"])
-    set_friction(P["friction"])
     table = CellTable(FILES["table_isotropic"])
     rule = cell.CellServo(P["cell_gain"], P["cell_integral"], P["cell_max_rate"])
     converged = False
@@ -636,6 +650,7 @@ def cell_isotropic():
             C["markers"]["isotropic_failed"], P["iso_max_chunks"] * CONTROL, means[0], means[1], means[2],
             cell_unbalanced(), SIGMA3))
     set_velocity_gradient([0.0, 0.0, 0.0])  # the cell stops (its streaming field leaves the grains)
+    set_friction(P["friction"])  # compacted with the preparation friction; the test's from here on
     table.close()
     means = SAMPLER.means()
     say("%s sa %.9g %.9g sr %.9g unbalanced %.9g" % (
@@ -653,8 +668,11 @@ def cell_shear(rule):
     handles = [open(FILES[name], "w") for name in ("contact_forces", "contacts", "particles")]
     forces, contacts, particles = handles
 
+    shear_start = O.iter
+
     def outputs(start=False):
-        if start or schedule.due(O.iter, P["output_steps"]):
+        if start or schedule.row_due(O.iter, shear_start, P["output_steps"], P["early_output_steps"],
+                                     P["early_chunks"], CONTROL):
             table.row()
             write_contacts(forces, full=False)
         if start or schedule.due(O.iter, P["snapshot_steps"]):
@@ -820,6 +838,35 @@ def run_chunk(steps):
 
 
 # ---------------------------------------------------------------- stages
+def settle():
+    """Control intervals until the grains are still (control.stop.generation_settled), at most
+    settle_max_chunks, under a viscous drag b = m / (4 control intervals) per size class, removed after;
+    else the run fails. None for a packing file (settle_max_chunks 0: consolidated already)."""
+    if not P["settle_max_chunks"]:
+        return
+    drags = [LinearDragEngine(ids=[i for i in range(N) if P["grains"][i][4] == k],
+                              nu=b / (6 * math.pi * P["class_radii"][k]), label="settle_drag%d" % k)
+             for k, b in enumerate(P["settle_drag"])]
+    engines = O.engines
+    at = engines.index(NEWTON)
+    O.engines = engines[:at] + drags + engines[at:]  # forces are summed before the integrator
+    try:
+        _settle_loop()
+    finally:
+        O.engines = [e for e in O.engines if e not in drags]
+
+
+def _settle_loop():
+    for chunk in [0] + schedule.stage_chunks(P["settle_max_chunks"], CONTROL):
+        run_chunk(chunk)
+        if stop.generation_settled(rms_speed(), P["settle_speed"], max_overlap, P["settle_overlap"]):
+            say("%s step %d rms speed %.9g largest overlap %.9g" % (C["markers"]["generation_settled"], O.iter,
+                                                                   rms_speed(), max_overlap()))
+            return
+    raise StageFailed("%s: after %d steps: rms speed %.9g m/s, largest overlap %.9g m" % (
+        C["markers"]["generation_failed"], P["settle_max_chunks"] * CONTROL, rms_speed(), max_overlap()))
+
+
 def generation():
     say("%s generation" % C["markers"]["stage"])
     set_friction(P["friction_prep"])
@@ -834,6 +881,7 @@ def generation():
     if P["gravity"]:
         NEWTON.gravity = Vector3(0, 0, -9.81)
     run_chunk(P["settle_steps"])
+    settle()
     NEWTON.gravity = Vector3(0, 0, 0)
     if BONDS.pairs:
         BONDS.check()
@@ -851,7 +899,6 @@ def isotropic():
     """Servo walls to sigma3; after every control interval the stop test (control.stop), then,
     unless it passed, the Lamé update: the order of the LIGGGHTS deck."""
     say("%s isotropic" % C["markers"]["stage"])
-    set_friction(P["friction"])
     table = Table(FILES["table_isotropic"])
     SAMPLER.servo = True
     converged = False
@@ -874,6 +921,7 @@ def isotropic():
             C["markers"]["isotropic_failed"], P["iso_max_chunks"] * CONTROL, top, bottom, rad, unbalanced_estimate(),
             SIGMA3))
     SAMPLER.servo = False
+    set_friction(P["friction"])  # compacted with the preparation friction; the test's from here on
     table.close()
     r, h = radius(), z_top() - z_bottom()
     ftop, fbot = platen_forces()
@@ -929,10 +977,14 @@ def shear():
     membrane_dump = open(FILES["membrane"], "w") if MEMBRANE.ids else None
     membrane_table = MembraneTable(FILES["table_membrane"]) if MEMBRANE.ids else None
 
+    shear_start = O.iter
+
     def outputs(start=False):
         if start or schedule.due(O.iter, P["output_steps"]):
+            BONDS.row()  # the bond table keeps the output interval (as LIGGGHTS' fix t_bonds)
+        if start or schedule.row_due(O.iter, shear_start, P["output_steps"], P["early_output_steps"],
+                                     P["early_chunks"], CONTROL):
             table.row()
-            BONDS.row()
             write_contacts(forces, full=False)
             if membrane_dump:
                 write_membrane(membrane_dump)
