@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import re
 import sys
 import time
@@ -54,8 +55,8 @@ def variant(speed: float, folder: Path) -> Path:
     data["name"] = f"seed000-generation-x{speed:g}"
     if speed != 1.0:
         # the default rate of this spec: GROWTH_PER_CRITICAL_STEP / dt_c, dt_c = sqrt(m / kn)
-        mass = data["particles"]["density"] * 3.141592653589793 / 6 * data["particles"]["psd"][0]["diameter"] ** 3
-        critical = (mass / max(data["contact"]["kn"], data["contact"]["wall"]["kn"])) ** 0.5
+        mass = float(data["particles"]["density"]) * math.pi / 6 * float(data["particles"]["psd"][0]["diameter"]) ** 3
+        critical = (mass / max(float(data["contact"]["kn"]), float(data["contact"]["wall"]["kn"]))) ** 0.5
         data["sample"]["generation"]["growth_rate"] = speed * GROWTH_PER_CRITICAL_STEP / critical
     data["stages"]["shear"].update(target_axial_strain=0.001, output_interval=0.0005, snapshot_interval=0.001)
     out = folder / f"{data['name']}.yaml"
