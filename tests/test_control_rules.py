@@ -86,6 +86,27 @@ def test_lame_integrator_accumulates_over_intervals():
     assert lame.step_speed(1.0e-6, 50, 2.0e-6) == pytest.approx(1.0e-6 / 1.0e-4)
 
 
+def test_shear_rows_are_dense_first_then_every_output_interval():
+    """Rows every 50 steps over the first 4 intervals after the shear start (step 1000), then on
+    the 250-step grid (as LIGGGHTS' fix print counts, from step 0)."""
+    rows = [k for k in range(1000, 3001, 50) if schedule.row_due(k, 1000, 250, 50, 4, 50)]
+    assert rows == [1000, 1050, 1100, 1150, 1200, 1250, 1500, 1750, 2000, 2250, 2500, 2750, 3000]
+    assert [k for k in range(1000, 2001, 50) if schedule.row_due(k, 1000, 250, 250, 0, 50)] == [1000, 1250, 1500,
+                                                                                               1750, 2000]
+
+
+def test_generation_settled_needs_both_stillness_and_small_overlaps():
+    calls = []
+
+    def overlap():
+        calls.append(1)
+        return 1.0e-6
+
+    assert stop.generation_settled(0.01, 0.02, overlap, 2.0e-6) and calls == [1]
+    assert not stop.generation_settled(0.03, 0.02, overlap, 2.0e-6) and calls == [1]  # not asked when moving
+    assert not stop.generation_settled(0.01, 0.02, 3.0e-6, 2.0e-6)
+
+
 # ---------------------------------------------------------------- stop tests
 def _stress(ok):
     return 1.0e5 * (1.005 if ok else 1.05)

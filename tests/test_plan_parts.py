@@ -89,6 +89,15 @@ def test_an_overfilled_cylinder_grows_in_a_taller_column():
     assert fraction == pytest.approx(GROWTH_PACKING_MARGIN * wall_packing_fraction(2 * geo.radius0 / g.d_mean))
     loose = _with({"particles": {"porosity": 0.5}})
     assert geometry(loose, grains(loose)).column_height == loose.sample.height
+    # a periodic cell has no wall: the bulk limit 0.61; an overfilled cell is grown taller
+    data = merge(spec_to_dict(load_spec(SMOKE)), {"particles": {"porosity": 0.38},
+                                                 "sample": {"diameter": None, "width": 0.012}})
+    data["boundary"] = {"type": "periodic", "relaxation": 0.5}
+    cell = parse_spec(data)
+    g = grains(cell)
+    geo = geometry(cell, g)
+    assert geo.box[5] == geo.column_height > cell.sample.height
+    assert g.solid_volume / (0.012**2 * geo.box[5]) == pytest.approx(GROWTH_PACKING_MARGIN * 0.61)
 
 
 def test_servo_caps_the_lame_loop_gain_and_a_gravity_column_holds_the_grains():

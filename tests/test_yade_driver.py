@@ -272,7 +272,8 @@ def test_whole_run_on_a_tiny_fake_scene_writes_every_contract_file(driver, capsy
     params["grains"] = params["grains"][:3]
     params.update(growth_steps=100, growth_calls=4, settle_steps=50, iso_max_chunks=2,
                   shear_phases=[{"direction": 1, "chunks": 6}, {"direction": -1, "chunks": 2}],
-                  output_steps=2 * params["control_interval"], snapshot_steps=4 * params["control_interval"])
+                  output_steps=2 * params["control_interval"], snapshot_steps=4 * params["control_interval"],
+                  early_chunks=0)  # no dense first rows here (control.schedule.row_due is tested alone)
     open(render.PARAMS, "w").write(json.dumps(params))
     O = driver.yade.O
     build = driver.build

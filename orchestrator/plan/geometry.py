@@ -16,7 +16,8 @@ height. The box leaves room for the lateral wall to
 expand by ``WALL_MAX_EXPANSION`` plus two largest grains; the platens span 98 % of it.
 
 A periodic cell (boundary ``periodic``) is the box itself, [0, width]² × [0, height], with no
-platens and no column. Its ``radius0`` is the radius of the circle of the cell's cross-section
+platens and no column; a cell asked denser than ``GROWTH_PACKING_MARGIN`` times the bulk random
+packing fraction 0.61 is grown taller (the cell servo then compresses it). Its ``radius0`` is the radius of the circle of the cell's cross-section
 area, width/√π: the equivalent radius that the tables' ``wall_radius`` column carries for a cell
 (π R² h is then the cell volume exactly) and that the servo gains use as the lateral size.
 """
@@ -36,6 +37,8 @@ GRAVITY_LOOSE_FRACTION = 0.25
 #: Radius growth fills its column to at most this fraction of the wall-corrected random packing
 #: fraction 1 − ε_w (below it the grown grains are loose and carry no load).
 GROWTH_PACKING_MARGIN = 0.97
+#: The random packing fraction of spheres far from any wall (ε_w's limit for D/d -> infinity).
+BULK_PACKING_FRACTION = 0.61
 #: The simulation box leaves room for this radial expansion of the lateral wall.
 WALL_MAX_EXPANSION = 0.5
 
@@ -70,7 +73,11 @@ def geometry(spec: Spec, grains: Grains) -> Geometry:
     s = spec.sample
     if spec.boundary.type == "periodic":
         width = s.lateral_size
-        return Geometry(width / math.sqrt(math.pi), s.height, False, s.height, [0.0, width, 0.0, width, 0.0, s.height],
+        # no wall: the bulk random packing limit; an overfilled cell grows taller (the servo compresses it)
+        height = s.height
+        if s.generation.method == "radius_growth":
+            height = max(s.height, grains.solid_volume / (GROWTH_PACKING_MARGIN * BULK_PACKING_FRACTION * width**2))
+        return Geometry(width / math.sqrt(math.pi), s.height, False, height, [0.0, width, 0.0, width, 0.0, height],
                         0.0, 0.0)
     radius0 = s.lateral_size / 2
     gravity = s.generation.method == "gravity"
