@@ -17,7 +17,6 @@ Every figure is read here from the runs' summary.json, with the stamp of the mea
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 import time
@@ -30,6 +29,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from orchestrator.api import run_spec  # noqa: E402
+from bench._pages import fmt, page_arguments  # noqa: E402
 from orchestrator.core import provenance  # noqa: E402
 from orchestrator.run.process import sigterm_stops_solvers  # noqa: E402
 
@@ -72,11 +72,6 @@ def half_inertia(path: Path, folder: Path) -> Path:
     return out
 
 
-def fmt(value: object, scale: float, digits: int = 3) -> str:
-    if not isinstance(value, (int, float)) or value != value:
-        return "n/a"
-    return f"{value * scale:.{digits}g}"
-
 
 def bond_cells(s: dict) -> str:
     if "bonds_installed" not in s:
@@ -86,15 +81,8 @@ def bond_cells(s: dict) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog=WRITER, description=__doc__.split("\n")[0])
-    parser.add_argument("--runs-dir", type=Path, default=ROOT / "runs" / "validate-bonds")
-    parser.add_argument("--page", type=Path, default=PAGE)
-    parser.add_argument("--reuse", action="store_true", help="reuse finished identical runs instead of rerunning")
-    args = parser.parse_args(argv)
-    command = " ".join([WRITER, *(argv if argv is not None else sys.argv[1:])])
-    stamp = provenance.collect(ROOT, command=command)
+    args, stamp = page_arguments(WRITER, __doc__.split("\n")[0], ROOT / "runs" / "validate-bonds", PAGE, ROOT, argv)
     start = time.perf_counter()
-    args.runs_dir.mkdir(parents=True, exist_ok=True)
     runs: dict[tuple[str, str], Path] = {}
     with sigterm_stops_solvers():
         for engine, config in SMOKE.items():

@@ -19,7 +19,6 @@ A rerun with --reuse starts only the runs that have not finished.
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import re
@@ -34,6 +33,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from orchestrator.api import run_spec  # noqa: E402
+from bench._pages import fmt, page_arguments  # noqa: E402
 from orchestrator.core import provenance  # noqa: E402
 from orchestrator.plan.timing import GROWTH_PER_CRITICAL_STEP  # noqa: E402
 from orchestrator.run.process import sigterm_stops_solvers  # noqa: E402
@@ -88,22 +88,10 @@ def figures(run: Path) -> dict[str, object]:
     return out
 
 
-def fmt(value: object, scale: float = 1.0, digits: int = 3) -> str:
-    if not isinstance(value, (int, float)) or value != value:
-        return "n/a"
-    return f"{value * scale:.{digits}g}"
-
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog=WRITER, description=__doc__.split("\n")[0])
-    parser.add_argument("--runs-dir", type=Path, default=ROOT / "runs" / "validate-generation")
-    parser.add_argument("--page", type=Path, default=PAGE)
-    parser.add_argument("--reuse", action="store_true", help="reuse finished identical runs instead of rerunning")
-    args = parser.parse_args(argv)
-    command = " ".join([WRITER, *(argv if argv is not None else sys.argv[1:])])
-    stamp = provenance.collect(ROOT, command=command)
+    args, stamp = page_arguments(WRITER, __doc__.split("\n")[0], ROOT / "runs" / "validate-generation", PAGE, ROOT, argv)
     start = time.perf_counter()
-    args.runs_dir.mkdir(parents=True, exist_ok=True)
     runs: dict[tuple[str, float], Path] = {}
     with sigterm_stops_solvers():
         for speed in SPEEDS:

@@ -16,7 +16,6 @@ Every figure is computed here from the runs' tables and dumps, with the stamp of
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 import time
@@ -30,6 +29,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from orchestrator.api import run_spec  # noqa: E402
+from bench._pages import page_arguments  # noqa: E402
 from orchestrator.core import provenance  # noqa: E402
 from orchestrator.engines import contract  # noqa: E402
 from orchestrator.parse.table import read_contacts, read_raw_table  # noqa: E402
@@ -81,15 +81,8 @@ def love_weber_gap(run: Path) -> float:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog=WRITER, description=__doc__.split("\n")[0])
-    parser.add_argument("--runs-dir", type=Path, default=ROOT / "runs" / "validate-periodic")
-    parser.add_argument("--page", type=Path, default=PAGE)
-    parser.add_argument("--reuse", action="store_true", help="reuse finished identical runs instead of rerunning")
-    args = parser.parse_args(argv)
-    command = " ".join([WRITER, *(argv if argv is not None else sys.argv[1:])])
-    stamp = provenance.collect(ROOT, command=command)
+    args, stamp = page_arguments(WRITER, __doc__.split("\n")[0], ROOT / "runs" / "validate-periodic", PAGE, ROOT, argv)
     start = time.perf_counter()
-    args.runs_dir.mkdir(parents=True, exist_ok=True)
     runs: dict[tuple[str, str], Path] = {}
     with sigterm_stops_solvers():
         for friction in FRICTIONS:

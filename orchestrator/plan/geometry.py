@@ -37,8 +37,6 @@ GRAVITY_LOOSE_FRACTION = 0.25
 #: Radius growth fills its column to at most this fraction of the wall-corrected random packing
 #: fraction 1 − ε_w (below it the grown grains are loose and carry no load).
 GROWTH_PACKING_MARGIN = 0.97
-#: The random packing fraction of spheres far from any wall (ε_w's limit for D/d -> infinity).
-BULK_PACKING_FRACTION = 0.61
 #: The simulation box leaves room for this radial expansion of the lateral wall.
 WALL_MAX_EXPANSION = 0.5
 
@@ -62,11 +60,10 @@ def wall_packing_fraction(diameter_ratio: float) -> float:
     return 1.0 - (0.390 + 1.740 / (diameter_ratio + 1.140) ** 2)
 
 
-def growth_column(radius0: float, height: float, grains: Grains) -> float:
-    """The column the grains grow in: the sample height, or taller when the grains would fill it
-    beyond ``GROWTH_PACKING_MARGIN`` times the wall-corrected packing fraction."""
-    fraction = GROWTH_PACKING_MARGIN * wall_packing_fraction(2 * radius0 / grains.d_mean)
-    return max(height, grains.solid_volume / (fraction * math.pi * radius0**2))
+def growth_column(section: float, height: float, grains: Grains, packing_fraction: float) -> float:
+    """The column (of cross-section ``section``) the grains grow in: the sample height, or taller
+    when the grains would fill it beyond ``GROWTH_PACKING_MARGIN`` times ``packing_fraction``."""
+    return max(height, grains.solid_volume / (GROWTH_PACKING_MARGIN * packing_fraction * section))
 
 
 def geometry(spec: Spec, grains: Grains) -> Geometry:
@@ -76,7 +73,7 @@ def geometry(spec: Spec, grains: Grains) -> Geometry:
         # no wall: the bulk random packing limit; an overfilled cell grows taller (the servo compresses it)
         height = s.height
         if s.generation.method == "radius_growth":
-            height = max(s.height, grains.solid_volume / (GROWTH_PACKING_MARGIN * BULK_PACKING_FRACTION * width**2))
+            height = growth_column(width**2, s.height, grains, wall_packing_fraction(math.inf))
         return Geometry(width / math.sqrt(math.pi), s.height, False, height, [0.0, width, 0.0, width, 0.0, height],
                         0.0, 0.0)
     radius0 = s.lateral_size / 2
@@ -87,7 +84,8 @@ def geometry(spec: Spec, grains: Grains) -> Geometry:
         reach = math.pi * (radius0 - d_max / 2) ** 2
         column = max(s.height, grains.solid_volume / (GRAVITY_LOOSE_FRACTION * reach) + d_max)
     elif s.generation.method == "radius_growth":
-        column = growth_column(radius0, s.height, grains)
+        column = growth_column(math.pi * radius0**2, s.height, grains,
+                               wall_packing_fraction(2 * radius0 / grains.d_mean))
     margin = 2 * d_max
     half = radius0 * (1 + WALL_MAX_EXPANSION) + margin
     box = [-half, half, -half, half, -margin - d_max, column + 2 * margin]

@@ -196,12 +196,19 @@ def _shear(plan: Plan) -> dict[str, Any]:
     """The shear stage in the bottom platen's frame: the frame velocity per unit height, -ε̇/2 (the
     symmetric test's platens move at ∓ε̇ h0/2), for the start and for each phase's direction."""
     phases = [{"chunks": p["chunks"], "direction": p["direction"],
-               "frame_rate": -0.5 * plan.strain_rate * p["direction"],
-               # the first phase's intervals after the dense first rows
-               "rest_chunks": p["chunks"] - (plan.early_chunks if i == 0 else 0)}
-              for i, p in enumerate(plan.shear_phases)]
-    first = plan.early_output_steps if plan.early_chunks else plan.output_steps
-    return {"frame_rate": -0.5 * plan.strain_rate, "shear_phases": phases, "first_row_steps": first}
+               "frame_rate": -0.5 * plan.strain_rate * p["direction"], "rest_chunks": rest}
+              for p, rest in zip(plan.shear_phases, rest_chunks(plan))]
+    return {"frame_rate": -0.5 * plan.strain_rate, "shear_phases": phases, "first_row_steps": first_row_steps(plan)}
+
+
+def rest_chunks(plan: Plan) -> list[int]:
+    """Each shear phase's control intervals after the dense first rows (which open phase 1)."""
+    return [p["chunks"] - (plan.early_chunks if i == 0 else 0) for i, p in enumerate(plan.shear_phases)]
+
+
+def first_row_steps(plan: Plan) -> int:
+    """The shear rows' interval at the start of shear: the dense rows', or the output interval."""
+    return plan.early_output_steps if plan.early_chunks else plan.output_steps
 
 
 def deck_context(spec_dict: dict[str, Any], plan: Plan, n_grains: int, spec_hash: str,

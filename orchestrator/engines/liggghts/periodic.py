@@ -15,7 +15,8 @@ from orchestrator.control import cell, schedule
 from orchestrator.core.templating import num
 from orchestrator.engines import contract
 from orchestrator.engines.liggghts.context import (INPUTS, SAMPLE_EVERY, _contact_types, _growth, _model,
-                                                    engine_columns, pi_expressions, print_line)
+                                                    engine_columns, first_row_steps, pi_expressions, print_line,
+                                                    rest_chunks)
 from orchestrator.engines.liggghts.bonds import bond_deck
 from orchestrator.plan.bonds import BondSet
 from orchestrator.plan.build import Plan
@@ -50,8 +51,8 @@ def periodic_context(spec_dict: dict[str, Any], plan: Plan, n_grains: int, spec_
     phases = [{"chunks": p["chunks"], "direction": p["direction"],
                # the axial velocity gradient per h0/lz: control.cell.axial_rate with h0 = h = 1
                "axial_coefficient": cell.axial_rate(plan.strain_rate, p["direction"], 1.0, 1.0),
-               "rest_chunks": p["chunks"] - (plan.early_chunks if i == 0 else 0)}
-              for i, p in enumerate(plan.shear_phases)]
+               "rest_chunks": rest}
+              for p, rest in zip(plan.shear_phases, rest_chunks(plan))]
     return {
         "name": spec_dict["name"], "spec_hash": spec_hash, "plan": plan,
         **_contact_types(spec_dict, plan, None), "bonds": bond_deck(bonds),
@@ -60,7 +61,7 @@ def periodic_context(spec_dict: dict[str, Any], plan: Plan, n_grains: int, spec_
         "generation": spec_dict["sample"]["generation"]["method"],
         **_growth(plan),
         "servo": servo_expressions(plan), "shear_phases": phases,
-        "first_row_steps": plan.early_output_steps if plan.early_chunks else plan.output_steps,
+        "first_row_steps": first_row_steps(plan),
         "sample_every": sample_every, "samples_per_interval": plan.control_interval // sample_every,
         "iso_tolerance": iso["tolerance"], "iso_max_unbalanced": iso["max_unbalanced"],
         "iso_budget_steps": plan.iso_max_chunks * plan.control_interval,

@@ -222,9 +222,8 @@ def kinetic_energy():
     return sum(0.5 * O.bodies[i].state.mass * O.bodies[i].state.vel.squaredNorm() for i in range(N))
 
 
-def rms_speed():
-    """The grains' r.m.s. speed sqrt(2 KE / M) (m/s)."""
-    mass = sum(O.bodies[i].state.mass for i in range(N))
+def rms_speed(mass):
+    """The grains' r.m.s. speed sqrt(2 KE / M) (m/s), ``mass`` their total mass M."""
     return math.sqrt(2 * kinetic_energy() / mass)
 
 
@@ -857,14 +856,16 @@ def settle():
 
 
 def _settle_loop():
+    mass = sum(O.bodies[i].state.mass for i in range(N))
     for chunk in [0] + schedule.stage_chunks(P["settle_max_chunks"], CONTROL):
         run_chunk(chunk)
-        if stop.generation_settled(rms_speed(), P["settle_speed"], max_overlap, P["settle_overlap"]):
+        speed = rms_speed(mass)
+        if stop.generation_settled(speed, P["settle_speed"], max_overlap, P["settle_overlap"]):
             say("%s step %d rms speed %.9g largest overlap %.9g" % (C["markers"]["generation_settled"], O.iter,
-                                                                   rms_speed(), max_overlap()))
+                                                                   speed, max_overlap()))
             return
     raise StageFailed("%s: after %d steps: rms speed %.9g m/s, largest overlap %.9g m" % (
-        C["markers"]["generation_failed"], P["settle_max_chunks"] * CONTROL, rms_speed(), max_overlap()))
+        C["markers"]["generation_failed"], P["settle_max_chunks"] * CONTROL, rms_speed(mass), max_overlap()))
 
 
 def generation():
