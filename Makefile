@@ -7,7 +7,7 @@
 PYTHON := .venv/bin/python
 BOOTSTRAP := sh bootstrap.sh
 
-.PHONY: setup setup-test demo test test-fast smoke bench validate-diagnose
+.PHONY: setup setup-test demo test test-fast smoke bench validate-diagnose validate-seeds
 
 setup:
 	$(BOOTSTRAP) setup
@@ -36,3 +36,9 @@ bench: setup
 # and writes docs/validation/diagnosis-matrix.md (stamped with the commit, date and machine).
 validate-diagnose: setup
 	$(PYTHON) -m orchestrator.diagnose.matrix --out runs/validate-diagnose --write-docs
+
+# The papers at their own scale (hours): each paper's series in both engines on three packings,
+# plus a half-rate check; resumable (a rerun starts only what has not finished). Writes
+# docs/validation/seeds.md from whatever has finished; `--page-only` rewrites it without running.
+validate-seeds: setup
+	$(PYTHON) bench/validate_seeds.py

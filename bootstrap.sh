@@ -168,10 +168,11 @@ case $cmd in
             shown="$shown $a"
         done
         # one pytest worker per core (pytest-xdist); a test file stays on one worker, so its
-        # module fixtures run once; CTT_TEST_WORKERS=0 runs the suite in this process
+        # module fixtures run once, and the files start in tests/conftest.py's order (the long
+        # ones first: --no-loadscope-reorder); CTT_TEST_WORKERS=0 runs the suite in this process
         workers=${CTT_TEST_WORKERS:-auto}
-        say "run: .venv/bin/python -m pytest -q -n $workers --dist loadfile$shown"
-        run_step "$VENV/bin/python" -m pytest -q -n "$workers" --dist loadfile "$@" ;;
+        say "run: .venv/bin/python -m pytest -q -n $workers --dist loadfile --no-loadscope-reorder$shown"
+        run_step "$VENV/bin/python" -m pytest -q -n "$workers" --dist loadfile --no-loadscope-reorder "$@" ;;
     -h|--help|help) usage ;;
     *) usage >&2; exit 2 ;;
 esac

@@ -2,8 +2,11 @@
 # 0.58 +- 0.01, i.e. porosity 0.367), sigma3 = 50, 100, 200 kPa, sheared to 15 %, with rolling
 # resistance. The text of seed 004 available here lists the DEM symbols (E, nu, mu, mu_r, gamma_n)
 # but not their values, so the contact values below are ASSUMPTIONS to calibrate: Hertz contacts
-# with E reduced to 70 MPa (glass is ~70 GPa; the reduction keeps the time step practical and,
-# at these pressures, leaves the overlaps below 1 % of d), nu = 0.25, mu = 0.3, rolling 0.05.
+# with E reduced to 7 GPa (glass is ~70 GPa; a third of the steps that glass's own E would take),
+# nu = 0.25, mu = 0.3, rolling 0.05. 7 GPa keeps the stiffness number kappa = (E/p)^(2/3) above
+# 1000 at every pressure here (1070 at 200 kPa), the range where strength and dilatancy no longer
+# depend on the grains' stiffness; the 70 MPa of an earlier version (kappa 50-125) moved the peak
+# from the paper's 2 % to 7-12 % and squeezed the porosity to 0.29-0.35 under load.
 # Run: ctt series configs/series_seed004.yaml
 name: seed004-series
 engine: liggghts
@@ -15,7 +18,7 @@ particles:
   porosity: 0.367
 contact:
   law: hertz
-  youngs_modulus: 7.0e7
+  youngs_modulus: 7.0e9
   poisson_ratio: 0.25
   friction: 0.3
   damping: {restitution: 0.5}
@@ -34,7 +37,7 @@ boundary:
   thickness: 5.0e-3
   relaxation: 0.5
   max_speed: 0.05
-  control_time: 0.0013  # s: 100 steps of 1.3e-05 s (20 critical steps)
+  control_time: 1.3e-4  # s: 100 steps of 1.3e-06 s
 stages:
   isotropic:
     sigma3: 5.0e4

@@ -17,6 +17,18 @@ MEMBRANE_RUNS = "membrane"
 needs_liggghts = pytest.mark.skipif(shutil.which("liggghts") is None, reason="liggghts not installed")
 needs_yade = pytest.mark.skipif(shutil.which("yade") is None, reason="yade not installed")
 ENGINE_MARKS = {"liggghts": needs_liggghts, "yade": needs_yade}
+#: The test files that take minutes on a 2-core machine (pytest --durations), longest first. They
+#: start first so that no worker is left alone with one of them at the end; bootstrap.sh passes
+#: --no-loadscope-reorder, without which pytest-xdist starts the files with the most tests first.
+#: The order changes only when a file runs, never what it checks.
+LONG_FILES = ("test_diagnose_solver.py", "test_membrane_vs_wall.py", "test_membrane_engines.py",
+              "test_gravity_generation.py", "test_first_hour.py", "test_series.py")
+
+
+def pytest_collection_modifyitems(config, items):
+    """Put the long files first (a stable sort: every file keeps its own order)."""
+    rank = {name: i for i, name in enumerate(LONG_FILES)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))
 
 
 def _shared_runs(tmp_path_factory, name: str) -> Path:
