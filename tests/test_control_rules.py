@@ -256,3 +256,14 @@ def test_membrane_settled_criterion_is_the_unbalance_over_the_pressure_load():
     assert membrane.membrane_unbalance(-0.3, 10.0) == pytest.approx(0.03)
     assert membrane.membrane_unbalance(0.3, 0.0) == math.inf
     assert membrane.membrane_settled(0.3, 10.0, 0.05) and not membrane.membrane_settled(0.6, 10.0, 0.05)
+    # balanced but still creeping: the inner radius moved by more than the creep limit in the interval
+    assert membrane.membrane_settled(0.3, 10.0, 0.05, radius_change=-2e-7, creep_limit=3e-7)
+    assert not membrane.membrane_settled(0.3, 10.0, 0.05, radius_change=-4e-7, creep_limit=3e-7)
+    assert not membrane.membrane_settled(0.3, 10.0, 0.05, radius_change=math.inf, creep_limit=3e-7)  # first interval
+
+
+def test_the_free_rows_carry_all_but_half_a_row_spacing_at_each_end():
+    # 5 rows of spheres of 1 mm between platens 9 mm apart: 4 spacings of 2 mm between the end rows'
+    # centres; the free rows take 3 of them, each end row half a spacing plus the half diameter to its platen
+    assert membrane.free_height(9e-3, 1e-3, 5) == pytest.approx(6e-3)
+    assert membrane.free_height(9e-3, 1e-3, 5) + 2 * (1e-3 + 0.5e-3) == pytest.approx(9e-3)

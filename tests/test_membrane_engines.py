@@ -126,6 +126,34 @@ def test_membrane_bulges_and_transmits_the_cell_pressure(membrane_run):
 
 
 @pytest.mark.solver
+def test_the_end_rows_settle_with_the_membrane_and_leave_no_lip(membrane_run):
+    """Issue 20: while the membrane settles its end rows move radially with it, so at the start of
+    shear they lie at the free rows' radius within one membrane-sphere diameter (they stayed at the
+    rigid wall's radius before, a lip whose inclined bonds pulled the membrane into tension)."""
+    stdout = (membrane_run.path / "stdout.txt").read_text()
+    done = re.search(r"CTT_MEMBRANE_DONE .* radius_free (\S+) radius_ends (\S+)", stdout)
+    installed = float(re.search(r"CTT_MEMBRANE_INSTALLED R (\S+)", stdout).group(1))
+    d = _record(membrane_run)["diameter"]
+    free, ends = float(done.group(1)), float(done.group(2))
+    assert abs(ends - free) < 0.1 * d
+    assert abs(free - 0.5 * d - installed) > abs(ends - free)  # the membrane moved, and the ends with it
+
+
+@pytest.mark.solver
+def test_sigma_r_is_the_pressure_on_the_free_membrane_and_holds_sigma3(membrane_run):
+    """Issue 20: the table's σr is the grains' radial force on the free rows over their share of the
+    height (the end rows, clamped to the platens in shear, report their radial reaction apart); over
+    the shear stage its mean lies within ±5 % of σ3 and every row within ±15 %."""
+    table = pd.read_csv(membrane_run.path / "results.csv")
+    shear = table[(table["stage"] == "shear") & (table["eps_a"] > 0.005)]
+    assert shear["sigma_r"].mean() == pytest.approx(1.0e5, rel=0.05)
+    assert shear["sigma_r"].between(0.85e5, 1.15e5).all(), shear["sigma_r"].describe()
+    own = pd.read_csv(membrane_run.path / "membrane.csv")
+    assert (own["radial_force_end_rows"] == pytest.approx(own["radial_force"] - own["radial_force_free"]))
+    assert own["radial_force_end_rows"].iloc[-1] > 0  # the clamped ends hold part of the bulging sample
+
+
+@pytest.mark.solver
 def test_membrane_axial_force_follows_compression_shell_theory(membrane_run):
     """The membrane's own axial force (its bonds' push on the end rows) grows with the axial strain
     as a thin shell's, 2π R E_2D εa (Henkel & Gilbert 1952), with the lattice's in-plane modulus:

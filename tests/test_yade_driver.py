@@ -314,7 +314,7 @@ def test_whole_run_on_a_tiny_fake_scene_writes_every_contract_file(driver, capsy
     assert open(contract.GENERATED_DUMP).read().splitlines()[3] == "3"
 
 
-def test_membrane_unbalance_leaves_the_drag_out_and_divides_by_the_pressure_load(driver):
+def test_membrane_radial_balance_leaves_the_drag_out_beside_the_pressure_load(driver):
     driver.setup()
     O = driver.yade.O
     ids = [O.bodies.append(Body("sphere", (0.01 * math.cos(t), 0.01 * math.sin(t), 0.0), None, radius=1e-3))
@@ -324,8 +324,8 @@ def test_membrane_unbalance_leaves_the_drag_out_and_divides_by_the_pressure_load
     # sphere 0: pushed outwards by 1 N net, moving outwards at 2 m/s against a drag b = 0.25
     O.bodies[ids[0]].state.vel = Vector3(2.0, 0.0, 0.0)
     O.force = lambda i: {ids[0]: Vector3(1.0 - 0.25 * 2.0, 0.0, 0.0)}.get(i, ZERO)
-    assert driver.MEMBRANE.unbalance(0.25) == pytest.approx(1.0 / 4.0)
-    assert driver.MEMBRANE.unbalance(0.0) == pytest.approx(0.5 / 4.0)
+    assert driver.MEMBRANE.radial_balance(0.25) == pytest.approx((1.0, 4.0))
+    assert driver.MEMBRANE.radial_balance(0.0) == pytest.approx((0.5, 4.0))
 
 
 # ---------------------------------------------------------------- what the driver may import

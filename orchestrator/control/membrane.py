@@ -10,9 +10,11 @@ directory, ctt imports it as ``orchestrator.control.membrane``.
   parser measures its error against the exact rule), with :func:`pressure_coefficient` the part
   the LIGGGHTS deck writes out.
 - The "settled" criterion of the membrane stage (spec ``boundary.equilibration_tolerance``):
-  the free membrane's net radial force (settling drag left out) over the cell-pressure load on
-  it, below the tolerance (:func:`radial_unbalance`, :func:`membrane_unbalance`,
-  :func:`membrane_settled`; LIGGGHTS' ``abs(c_mfr/c_mpr)``).
+  the membrane's net radial force (settling drag left out) over the cell-pressure load on it,
+  below the tolerance, and its inner radius no longer creeping (:func:`radial_unbalance`,
+  :func:`membrane_unbalance`, :func:`membrane_settled`; LIGGGHTS' ``abs(c_mfr/c_mpr)`` and
+  ``abs(c_mrho-v_mrp)``).
+- :func:`free_height`: the part of the height whose pressure the free rows carry (the table's σr).
 
 Positions and forces are (x, y, z) sequences; the membrane's axis is the z axis.
 """
@@ -98,6 +100,16 @@ def membrane_unbalance(radial_unbalanced, pressure_load):
     return abs(radial_unbalanced / pressure_load)
 
 
-def membrane_settled(radial_unbalanced, pressure_load, tolerance):
-    """The membrane's "settled" criterion: its radial unbalance ratio below ``tolerance``."""
-    return membrane_unbalance(radial_unbalanced, pressure_load) < tolerance
+def membrane_settled(radial_unbalanced, pressure_load, tolerance, radius_change=0.0, creep_limit=float("inf")):
+    """The membrane's "settled" criterion: its radial unbalance ratio below ``tolerance`` and its
+    inner radius changed by less than ``creep_limit`` (m) over the last control interval (a
+    membrane can balance its load while still creeping into the sample)."""
+    return membrane_unbalance(radial_unbalanced, pressure_load) < tolerance and abs(radius_change) < creep_limit
+
+
+def free_height(height, diameter, n_rows):
+    """The height of the membrane's free rows' share of the inner surface (m): ``n_rows`` - 2 row
+    spacings of (h - d)/(n_rows - 1), the end rows' halves of the first and last spacing left to
+    the rows held at the platens. The table's σr is the grains' radial force on the free rows over
+    2π R times this height."""
+    return (n_rows - 2) * (height - diameter) / (n_rows - 1)

@@ -54,12 +54,12 @@ MEMBRANE_TABLE_COLUMNS = ["step", "axial_force", "intact_bonds"]
 #: columns of table_membrane.txt of an engine that measures the grains' forces on the membrane
 #: in-process (:attr:`orchestrator.engines.base.Engine.membrane_forces_in_table`; YADE):
 #: axial_force is then the membrane's own, the end rows' grain load apart (N, pushing the top row
-#: up / the bottom row down), the grains' outward radial force on all membrane spheres (N), the
-#: pressure the free rows transmit to the grains (Pa). An engine that cannot (LIGGGHTS) writes
+#: up / the bottom row down), the grains' outward radial force on all membrane spheres and on
+#: the free rows only (N), the pressure the free rows transmit to the grains (Pa). An engine that cannot (LIGGGHTS) writes
 #: MEMBRANE_TABLE_COLUMNS with the end rows' total axial force, and ctt measures the rest from
 #: contact_forces.dump, which then has MEMBRANE_FORCE_COLUMNS
 MEMBRANE_MEASURED_COLUMNS = ["step", "axial_force", "grain_force_top_row", "grain_force_bottom_row", "radial_force",
-                             "transmitted_pressure", "intact_bonds"]
+                             "radial_force_free", "transmitted_pressure", "intact_bonds"]
 
 #: columns of table_bonds.txt: step; the bonds still intact, and those broken in tension and in
 #: shear since installation (counts)

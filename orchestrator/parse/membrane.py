@@ -100,8 +100,11 @@ def membrane_table(run_dir: Path, table: pd.DataFrame, engine: EngineLike = None
     merged["axial_share"] = merged["axial_force"] / deviator_force.where(deviator_force.abs() > 0)
     merged["broken_bonds"] = n_bonds - merged["intact_bonds"]
     merged["invaded_spheres"] = invaded_spheres(run_dir, merged, np.asarray(record["end"]) == 0)
+    # the end rows' radial reaction: what the rows held at the platens take of the grains' push
+    merged["radial_force_end_rows"] = merged["radial_force"] - merged["radial_force_free"]
     columns = ["step", "eps_a", "axial_force", "axial_share", "grain_force_top_row", "grain_force_bottom_row",
-               "radial_force", "transmitted_pressure", "intact_bonds", "broken_bonds", "invaded_spheres"]
+               "radial_force", "radial_force_free", "radial_force_end_rows", "transmitted_pressure", "intact_bonds",
+               "broken_bonds", "invaded_spheres"]
     extra = [c for c in ("pressure_error", "pressure_error_rms") if c in merged.columns]
     return merged[columns + extra]
 
@@ -188,7 +191,7 @@ def measured_membrane_forces(run_dir: Path, engine: EngineLike = None) -> pd.Dat
     (contract.MEMBRANE_FORCE_COLUMNS):
 
     - ``radial_force``: the grains' outward radial force on all membrane spheres (N), from the
-      grain-membrane contacts of contact_forces.dump;
+      grain-membrane contacts of contact_forces.dump; ``radial_force_free``: on the free rows only;
     - ``grain_force_top_row`` / ``grain_force_bottom_row``: the grains' axial force on the end rows
       (N, pushing the top row up / the bottom row down): load the sample puts on the platens
       through the rows fixed to them, not load the membrane carries;
@@ -258,7 +261,7 @@ def _measured_forces(run_dir_text: str, engine: Engine, stamps: tuple) -> pd.Dat
         load_free = float(applied[free].sum())
         error = np.linalg.norm((applied_vec - exact_vec)[free], axis=1)
         rows.append({
-            "step": step, "radial_force": float(total[step]),
+            "step": step, "radial_force": float(total[step]), "radial_force_free": float(on_free.get(step, 0.0)),
             "grain_force_top_row": float(end_rows.at[step, "top"]),
             "grain_force_bottom_row": float(end_rows.at[step, "bottom"]),
             "transmitted_pressure": sigma3 * float(on_free.get(step, 0.0)) / load_free,

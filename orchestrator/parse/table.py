@@ -193,7 +193,8 @@ def read_plan(run_dir: Path) -> dict:
 def parse_run(run_dir: Path, engine: EngineLike = None) -> pd.DataFrame:
     """The canonical table of a run directory of any engine (isotropic rows, then shear rows).
     ``engine``: the adapter or name of the engine that wrote it (None: read from the directory)."""
-    from orchestrator.parse.membrane import equal_volume_radii, has_membrane, membrane_forces
+    from orchestrator.control.membrane import free_height
+    from orchestrator.parse.membrane import equal_volume_radii, has_membrane, membrane_forces, membrane_record
 
     run_dir = Path(run_dir)
     plan = read_plan(run_dir)
@@ -205,10 +206,16 @@ def parse_run(run_dir: Path, engine: EngineLike = None) -> pd.DataFrame:
         # the sample volume comes from the triangulated membrane: its equal-volume radius
         shear["wall_radius"] = equal_volume_radii(run_dir, shear)
         r0 = float(shear["wall_radius"].iloc[0])
-        # σr from the grains' force on the membrane; σa also counts the grains' load on the end
-        # rows, which are fixed to the platens (the membrane's own load is reported apart)
+        # σr: the grains' radial force on the free rows, the part of the membrane that stands for
+        # the cell, over their share of the height (control.membrane.free_height), written as the
+        # force over the whole height that gives the same σr = F / (2π R h); the end rows' radial
+        # reaction, held by the platens, is membrane.csv's radial_force_end_rows. σa also counts
+        # the grains' load on the end rows (the membrane's own axial load is reported apart).
+        record = membrane_record(run_dir)
         forces = membrane_forces(run_dir, engine).set_index("step")
-        shear["force_radial"] = shear["step"].map(forces["radial_force"]).to_numpy()
+        height = shear["z_top"] - shear["z_bottom"]
+        share = height / free_height(height, float(record["diameter"]), int(record["n_rows"]))
+        shear["force_radial"] = (shear["step"].map(forces["radial_force_free"]) * share).to_numpy()
         shear["force_top"] += shear["step"].map(forces["grain_force_top_row"]).fillna(0.0).to_numpy()
         shear["force_bottom"] += shear["step"].map(forces["grain_force_bottom_row"]).fillna(0.0).to_numpy()
     solids = sum(math.pi / 6 * t["diameter"] ** 3 * t["count"] for t in plan["sizes"])

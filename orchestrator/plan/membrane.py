@@ -15,8 +15,13 @@ membrane is the same in LIGGGHTS and in YADE:
   engine has a shear spring), breaking at the force strength × π r_m² (the strength is a stress
   over the sphere's cross-section, seed 000 Table 2);
 - grain-membrane contacts: frictionless, undamped, with the spec's wall stiffness;
-- while the membrane settles before shear (seed 000 §3d), and only then, a viscous drag
-  F = -b v on the free membrane spheres, b = 2 ζ sqrt(k_w m_m) with ζ the grains' damping ratio
+- while the membrane settles before shear (seed 000 §3d) its end rows move radially with it
+  (loaded by their share of the cell pressure) and follow the platens axially; from the start
+  of shear they are clamped to the platens (``end_rows`` 'clamped', seed 000's zero lateral
+  displacement) or keep sliding radially ('sliding'). Settled: the force balance of the
+  equilibration tolerance and a radius that no longer creeps (``creep_limit``: a tenth of the
+  shear's strain rate, per control interval);
+- while the membrane settles, and only then, a viscous drag F = -b v on the membrane spheres, b = 2 ζ sqrt(k_w m_m) with ζ the grains' damping ratio
   and k_w the grain-membrane contact stiffness: the membrane spheres, heavy after mass scaling
   (at seed 000's scale the membrane outweighs the sample four times), would otherwise ring on
   their undamped contacts. It is removed before shear, so the membrane's own forces in shear
@@ -44,6 +49,10 @@ from orchestrator.spec.model import Spec
 MEMBRANE_JSON = "membrane.json"
 #: Relative tolerance when grouping bonds of equal shape into one bond type.
 BOND_SHAPE_TOLERANCE = 1e-9
+#: The membrane has settled when, besides its force balance, its inner radius changes over a
+#: control interval by less than this fraction of what the shear's axial strain rate changes the
+#: sample's height by in the same time (relative to R): creep a tenth of the test's own rate.
+CREEP_FRACTION_OF_SHEAR_RATE = 0.1
 
 
 @dataclass(frozen=True, eq=False)
@@ -61,6 +70,10 @@ class MembraneSetup:
     equilibration_tolerance: float
     #: viscous drag on the free spheres while the membrane settles, removed before shear (kg/s)
     equilibration_drag: float
+    #: the largest change of the inner radius over one control interval of a settled membrane (m)
+    creep_limit: float
+    #: the end rows in shear: "clamped" (no lateral displacement) or "sliding"
+    end_rows: str
     #: per bond type: (horizontal chord, axial rise) on the nominal lattice (m)
     bond_types: list[tuple[float, float]]
     #: (M,) the bond type index (0-based) of every bond
@@ -91,6 +104,7 @@ class MembraneSetup:
             "contact_kn": self.contact_kn, "contact_ks": self.contact_ks,
             "equilibration_tolerance": self.equilibration_tolerance,
             "equilibration_drag": self.equilibration_drag,
+            "creep_limit": self.creep_limit, "end_rows": self.end_rows,
             "theta": theta.tolist(), "zeta": np.clip(zeta, 0.0, 1.0).tolist(), "end": self.end.tolist(),
             "bonds": lat.bonds.tolist(), "triangles": lat.triangles.tolist(),
             "bond_types": [list(t) for t in self.bond_types], "bond_type_of": self.bond_type_of.tolist(),
@@ -137,5 +151,6 @@ def membrane_setup(spec: Spec, plan: Plan) -> MembraneSetup | None:
         bond_kn=b.bond_kn, bond_ks=b.bond_ks, bond_force=b.bond_strength * math.pi * (d / 2) ** 2,
         contact_kn=k_w, contact_ks=k_ws, equilibration_tolerance=b.equilibration_tolerance,
         equilibration_drag=drag,
-        bond_types=types, bond_type_of=of,
+        creep_limit=CREEP_FRACTION_OF_SHEAR_RATE * plan.strain_rate * plan.control_time * plan.radius0,
+        end_rows=b.end_rows, bond_types=types, bond_type_of=of,
     )

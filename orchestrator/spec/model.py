@@ -383,10 +383,17 @@ class Membrane(Strict):
                               "(at least 1) that makes a membrane sphere as heavy as the lightest grain, which "
                               "keeps the grains' time step.", DIMENSIONLESS)] = None
     equilibration_tolerance: Annotated[float, Field(gt=0, lt=0.5),
-                                       doc("Before shear the membrane settles until the pressure it transmits "
-                                           "to the grains (YADE), or its free spheres' radial unbalance against "
-                                           "the pressure load (LIGGGHTS), is within this fraction of σ3; at most "
-                                           "stages.isotropic.max_steps.", DIMENSIONLESS)] = 0.05
+                                       doc("Before shear the membrane settles until the net radial force on its "
+                                           "spheres is within this fraction of the cell-pressure load on them and "
+                                           "its radius no longer creeps (docs/method.md, membrane); at most "
+                                           "stages.isotropic.max_steps. The same test in both engines.",
+                                           DIMENSIONLESS)] = 0.05
+    end_rows: Annotated[Literal["clamped", "sliding"],
+                        doc("The membrane's rows at the platens in shear: 'clamped' (no lateral displacement, as "
+                            "seed 000 assumes and an O-ring clamps a lab membrane) or 'sliding' (radially free on "
+                            "the frictionless platens). While the membrane settles they always move radially "
+                            "with it, loaded by their share of the cell pressure, and follow the platens "
+                            "axially.", None)] = "clamped"
     isotropic_wall: Annotated[LameWall, doc("The rigid Lamé wall of generation and isotropic compression, "
                                             "which the membrane then replaces.", None)] = LameWall(
         type="lame_wall", youngs_modulus=1.0e10, poisson_ratio=0.3, thickness=2.0e-3)

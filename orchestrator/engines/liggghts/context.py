@@ -122,6 +122,7 @@ def membrane_deck(membrane: MembraneSetup, plan: Plan, n_grains: int) -> dict[st
         "bond_types": [(PARK_FACTOR * chord, rise) for chord, rise in membrane.bond_types],
         "pressure_coefficient": plan.sigma3 * pressure_coefficient(lat.n_around),
         "tolerance": membrane.equilibration_tolerance, "drag": membrane.equilibration_drag,
+        "creep_limit": membrane.creep_limit, "end_rows": membrane.end_rows,
     }
 
 

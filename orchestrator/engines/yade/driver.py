@@ -280,10 +280,12 @@ class Sampler(object):
 def set_platen_velocity(v_top, v_bottom):
     O.bodies[TOP].state.vel = Vector3(0, 0, v_top)
     O.bodies[BOTTOM].state.vel = Vector3(0, 0, v_bottom)
-    if MEMBRANE.ids:  # the end rows follow the platens axially, with no lateral displacement
+    if MEMBRANE.ids:  # the end rows follow the platens axially (laterally: MEMBRANE.ends_free)
         for body, end in zip(MEMBRANE.ids, P["membrane"]["end"]):
             if end:
-                O.bodies[body].state.vel = Vector3(0, 0, v_top if end > 0 else v_bottom)
+                state = O.bodies[body].state
+                lateral = (state.vel[0], state.vel[1]) if MEMBRANE.ends_free else (0, 0)
+                state.vel = Vector3(lateral[0], lateral[1], v_top if end > 0 else v_bottom)
 
 
 class LameWall(object):
@@ -320,6 +322,7 @@ class MembraneBoundary(object):
         self.pressure_force_free = 0.0
         self.inner_radius = 0.0  # refreshed by update(), once per control interval
         self.top_row, self.bottom_row = [], []
+        self.ends_free = True  # the end rows move radially (settling; in shear with end_rows 'sliding')
 
     def install(self):
         M = P["membrane"]
@@ -335,8 +338,8 @@ class MembraneBoundary(object):
         for theta, zeta, end in zip(M["theta"], M["zeta"], M["end"]):
             pos = (centre_radius * math.cos(theta), centre_radius * math.sin(theta), zb + 0.5 * d + zeta * (zt - zb - d))
             body = utils.sphere(pos, 0.5 * d, material=mat)
-            if end:
-                body.state.blockedDOFs = "xyzXYZ"
+            if end:  # radially free while the membrane settles; axially the platens' (set_platen_velocity)
+                body.state.blockedDOFs = "zXYZ"
             self.ids.append(O.bodies.append(body))
         self.id_set = set(self.ids)
         self.free = [body for body, end in zip(self.ids, M["end"]) if not end]
@@ -362,6 +365,21 @@ class MembraneBoundary(object):
     def positions(self, ids=None):
         return [tuple(O.bodies[i].state.pos) for i in (self.ids if ids is None else ids)]
 
+    def end_radius(self):
+        """Mean centre radius of the end rows (m)."""
+        ends = self.top_row + self.bottom_row
+        return sum(membrane.axial_radius(c) for c in self.positions(ends)) / len(ends)
+
+    def hold_ends(self, clamped):
+        """From the start of shear: the end rows clamped to the platens (no lateral displacement)
+        or still sliding radially (boundary.end_rows)."""
+        self.ends_free = not clamped
+        for body in self.top_row + self.bottom_row:
+            state = O.bodies[body].state
+            state.blockedDOFs = "xyzXYZ" if clamped else "zXYZ"
+            if clamped:
+                state.vel = Vector3(0, 0, state.vel[2])
+
     def update(self):
         """Pressure forces from the current inner surface; also refreshes inner_radius (the
         sampler reads it every few steps, so the positions are not gathered there)."""
@@ -369,8 +387,7 @@ class MembraneBoundary(object):
         # the triangles of the centres moved inward by d/2, so the grains feel sigma3 itself
         half = 0.5 * P["membrane"]["diameter"]
         centres = self.positions()
-        # the mean over the free spheres, as the LIGGGHTS deck's (c_mrho over m_free): the end
-        # rows stay at the radius they were installed at
+        # the mean over the free spheres, as the LIGGGHTS deck's (c_mrho over m_free)
         free = [c for c, end in zip(centres, P["membrane"]["end"]) if not end]
         self.inner_radius = sum(membrane.axial_radius(c) for c in free) / len(free) - half
         nodal = membrane.nodal_pressure_forces(membrane.inner_points(centres, half), self.triangles, SIGMA3)
@@ -379,15 +396,14 @@ class MembraneBoundary(object):
         for body, f in zip(self.ids, nodal):
             O.forces.setPermF(body, Vector3(float(f[0]), float(f[1]), float(f[2])))
 
-    def unbalance(self, drag):
-        """The free membrane's radial unbalance over the cell-pressure load on it
-        (control.membrane; LIGGGHTS' c_mfr/c_mpr), from the forces of the last step, before
+    def radial_balance(self, drag):
+        """(The free membrane's net outward radial force, the cell-pressure load on it) in N
+        (control.membrane; LIGGGHTS' c_mfr and c_mpr), from the forces of the last step, before
         update() sets the next pressure forces: ``drag`` (the settling drag coefficient b of
         F = -b v) is left out of the resultants."""
         forces = [tuple(O.forces.f(i)) for i in self.free]
         velocities = [tuple(O.bodies[i].state.vel) for i in self.free]
-        net = membrane.radial_unbalance(self.positions(self.free), forces, velocities, drag)
-        return membrane.membrane_unbalance(net, self.pressure_force_free)
+        return membrane.radial_unbalance(self.positions(self.free), forces, velocities, drag), self.pressure_force_free
 
     def grain_force(self, free_only=False):
         """Total outward radial force the grains exert on the membrane (N); ``free_only``: on the
@@ -730,6 +746,7 @@ class MembraneTable(object):
         axial, top_row, bottom_row = MEMBRANE.end_row_forces()
         values = {"step": O.iter, "axial_force": axial, "grain_force_top_row": top_row,
                   "grain_force_bottom_row": bottom_row, "radial_force": radial_force(),
+                  "radial_force_free": MEMBRANE.grain_force(free_only=True),
                   "transmitted_pressure": MEMBRANE.transmitted_pressure(), "intact_bonds": MEMBRANE.intact_bonds()}
         self.handle.write(" ".join("%d" % values[c] if c in ("step", "intact_bonds") else "%.15g" % values[c]
                                    for c in self.columns) + "\n")
@@ -940,10 +957,10 @@ def membrane_stage():
     membrane's radial unbalance ratio, the grains' unbalanced force)."""
     say("%s membrane" % C["markers"]["stage"])
     MEMBRANE.install()
-    # viscous drag on the free membrane while it settles, removed before shear (membrane_setup.py):
+    # viscous drag on the membrane while it settles, removed before shear (membrane_setup.py):
     # LinearDragEngine applies F = -6 pi nu r v, so nu = b / (6 pi r)
     M = P["membrane"]
-    drag = LinearDragEngine(ids=list(MEMBRANE.free), nu=M["equilibration_drag"] / (6 * math.pi * 0.5 * M["diameter"]),
+    drag = LinearDragEngine(ids=list(MEMBRANE.ids), nu=M["equilibration_drag"] / (6 * math.pi * 0.5 * M["diameter"]),
                             label="membrane_drag")
     engines = O.engines
     at = [i for i, engine in enumerate(engines) if isinstance(engine, NewtonIntegrator)][0]
@@ -951,21 +968,27 @@ def membrane_stage():
     SAMPLER.servo = "symmetric"  # the drag resists an axial drift, which independent servos can sustain
     settled = False
     ratio = float("inf")
+    previous = float("inf")  # the inner radius after the previous interval (the creep test)
     for chunk in schedule.stage_chunks(P["iso_max_chunks"], CONTROL):
         run_chunk(chunk)
-        ratio = MEMBRANE.unbalance(M["equilibration_drag"])
+        net, load = MEMBRANE.radial_balance(M["equilibration_drag"])
+        ratio = membrane.membrane_unbalance(net, load)
         MEMBRANE.update()
+        still = membrane.membrane_settled(net, load, M["equilibration_tolerance"],
+                                          MEMBRANE.inner_radius - previous, M["creep_limit"])
+        previous = MEMBRANE.inner_radius
         if stop.membrane_done(SAMPLER.mean(SAMPLER.top), SAMPLER.mean(SAMPLER.bot), SIGMA3, P["iso_tolerance"],
-                              ratio < M["equilibration_tolerance"], unbalanced_estimate, P["iso_max_unbalanced"]):
+                              still, unbalanced_estimate, P["iso_max_unbalanced"]):
             settled = True
             break
     if not settled:
         say("%s membrane stage reached max_steps without equilibrium" % C["markers"]["warning"])
     SAMPLER.servo = False
     O.engines = [engine for engine in O.engines if engine.label != "membrane_drag"]
-    say("%s unbalanced %.9g sr %.9g bonds %d of %d" % (
+    say("%s unbalanced %.9g sr %.9g bonds %d of %d radius_free %.15g radius_ends %.15g" % (
         C["markers"]["membrane_done"], ratio, MEMBRANE.transmitted_pressure(), MEMBRANE.intact_bonds(),
-        len(M["bonds"])))
+        len(M["bonds"]), MEMBRANE.inner_radius + 0.5 * M["diameter"], MEMBRANE.end_radius()))
+    MEMBRANE.hold_ends(M["end_rows"] == "clamped")
 
 
 def shear():
