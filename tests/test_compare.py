@@ -167,6 +167,21 @@ def test_report_on_synthetic_runs(tmp_path):
     assert "stiff-00000002 (yade)" in html and "contact.friction" in html and "X 1.0" in html
 
 
+def test_reference_option_puts_the_named_run_first_whatever_the_order(tmp_path, capsys):
+    a = _synthetic_run(tmp_path / "runs", "soft-00000001", slope=1.0e6)
+    b = _synthetic_run(tmp_path / "runs", "stiff-00000002", slope=1.5e6, seed=8)
+    out = tmp_path / "cmp"
+    assert main(["compare", str(a), str(b), "--reference", str(b), "--out", str(out)]) == 0
+    report = json.loads((out / "report.json").read_text())
+    assert report["reference"] == "stiff-00000002 (liggghts)"
+    assert [r["label"] for r in report["runs"]] == ["stiff-00000002 (liggghts)", "soft-00000001 (liggghts)"]
+    peak = {r["run"]: r for r in report["metrics"] if r["metric"] == "peak_q"}
+    assert peak["soft-00000001 (liggghts)"]["abs_diff"] == pytest.approx(-0.5e5)
+    # a reference not among the listed runs is added to them
+    assert main(["compare", str(a), "--reference", str(b), "--out", str(tmp_path / "cmp2")]) == 0
+    assert len(json.loads((tmp_path / "cmp2" / "report.json").read_text())["runs"]) == 2
+
+
 def test_missing_run_directory_is_one_line(tmp_path):
     with pytest.raises(SpecError) as info:
         build_report([tmp_path / "nope"], [], tmp_path / "out")

@@ -34,6 +34,19 @@ def test_missing_binary_says_how_to_install(tmp_path):
     assert not runs.exists() or not any(runs.iterdir())
 
 
+def test_version_names_ctt_and_each_solver_or_how_to_install_it():
+    from orchestrator import __version__
+
+    env = {**os.environ, "CTT_LIGGGHTS": "liggghts-that-does-not-exist"}
+    proc = subprocess.run([sys.executable, "-m", "orchestrator.cli.main", "--version"], capture_output=True,
+                          text=True, cwd=ROOT, env=env, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stdout.splitlines()
+    assert lines[0].startswith(f"ctt {__version__} (Python ")
+    assert lines[1].startswith("liggghts: not found") and "apt-get install -y liggghts" in lines[1]
+    assert lines[2].startswith("yade: ")
+
+
 @needs_liggghts
 @pytest.mark.solver
 def test_solver_error_line_is_raised_and_run_dir_kept(tmp_path):

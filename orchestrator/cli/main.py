@@ -14,6 +14,35 @@ from orchestrator.engines import ENGINE_NAMES
 from orchestrator.run.process import Terminated, describe_failure, sigterm_stops_solvers
 
 
+class _Version(argparse.Action):
+    """``ctt --version``: ctt's version and each solver's, as ctt would run it (or how to install it)."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS, help=None):
+        super().__init__(option_strings, dest=dest, default=default, nargs=0, help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        print("\n".join(version_lines()))
+        parser.exit(0)
+
+
+def version_lines() -> list[str]:
+    """One line for ctt, one per engine: its version, or that it is not installed."""
+    from orchestrator import __version__
+    from orchestrator.engines import engine
+    from orchestrator.core.errors import SolverNotFound
+
+    lines = [f"ctt {__version__} (Python {sys.version.split()[0]})"]
+    for name in ENGINE_NAMES:
+        adapter = engine(name)
+        try:
+            path = adapter.find()
+        except SolverNotFound as exc:
+            lines.append(f"{name}: not found: {str(exc).splitlines()[0]}")
+            continue
+        lines.append(f"{name}: {adapter.solver_version()} ({path})")
+    return lines
+
+
 def _cmd_validate(args: argparse.Namespace) -> int:
     """Every check ctt run makes before its solver starts (the same function: render_spec)."""
     paths = [Path(p) for p in args.spec]
@@ -146,7 +175,11 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     from orchestrator.report.compare import build_report
 
     out = Path(args.out)
-    report = build_report([Path(d) for d in args.run_dirs], [Path(m) for m in args.measured or []], out)
+    runs = [Path(d) for d in args.run_dirs]
+    if args.reference:  # the reference first, whatever order the shell's glob gave the others
+        reference = Path(args.reference)
+        runs = [reference] + [r for r in runs if r.resolve() != reference.resolve()]
+    report = build_report(runs, [Path(m) for m in args.measured or []], out)
     for run in report["runs"]:
         s = run["summary"]
         print(f"{run['label']}: {_headline(s, modulus=False)}")
@@ -244,6 +277,7 @@ def _cmd_diagnose(args: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     parser = T.Parser(prog="ctt", description="Virtual conventional triaxial tests with DEM solvers")
+    parser.add_argument("--version", action=_Version, help="ctt's version and the solvers' (found or not)")
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("validate", help="check spec files (or every *.yaml of a folder) as ctt run would")
     p.add_argument("spec", nargs="+", help="spec files, or folders whose spec and series files are all checked")
@@ -291,7 +325,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the grains at the end of this stage (default: isotropic, a consolidated packing)")
     p.set_defaults(func=_cmd_packing)
     p = sub.add_parser("compare", help="compare runs (and measured lab data) in an HTML report")
-    p.add_argument("run_dirs", nargs="+", metavar="RUN_DIR", help="run directories; the first is the reference")
+    p.add_argument("run_dirs", nargs="+", metavar="RUN_DIR",
+                   help="run directories; the first is the reference unless --reference names one")
+    p.add_argument("--reference", metavar="RUN_DIR", help="the run the others are compared with (added if not listed)")
     p.add_argument("--measured", action="extend", nargs="+", metavar="FILE.csv",
                    help="measured lab data (CSV, units in the header) to overlay and fit")
     p.add_argument("--out", required=True, metavar="DIR", type=T.writable_folder, help="directory for report.html and its files")
