@@ -149,8 +149,9 @@ def test_sigma_r_is_the_pressure_on_the_free_membrane_and_holds_sigma3(membrane_
     assert shear["sigma_r"].mean() == pytest.approx(1.0e5, rel=0.05)
     assert shear["sigma_r"].between(0.85e5, 1.15e5).all(), shear["sigma_r"].describe()
     own = pd.read_csv(membrane_run.path / "membrane.csv")
-    assert (own["radial_force_end_rows"] == pytest.approx(own["radial_force"] - own["radial_force_free"]))
-    assert own["radial_force_end_rows"].iloc[-1] > 0  # the clamped ends hold part of the bulging sample
+    ends = own["radial_force_end_rows"].to_numpy()
+    assert ends == pytest.approx((own["radial_force"] - own["radial_force_free"]).to_numpy())
+    assert ends[-1] > 0  # the clamped ends hold part of the bulging sample
 
 
 @pytest.mark.solver
