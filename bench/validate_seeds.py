@@ -117,6 +117,8 @@ BY_KEY = {case.key: case for case in CASES}
 PAPERS: dict[str, dict[str, Any]] = {
     "000": {"title": "Seed 000: steel balls, 2902 grains, μ = 0.10, σ3 = 50/80/120 kPa",
             "phi": 25.0, "porosity": 0.4006, "porosity_sd": 9.33e-3,
+            # Fig. 6 calls it "negligible"; compression-shell theory gives 4.4 % at this scale (docs/method.md)
+            "membrane_share": "negligible (Fig. 6, no number); shell theory: 4.4",
             "notes": ["φ = 25° measured and simulated (Fig. 10); the text also says φ = 25° corresponds to μ = 0.45 "
                       "in its sensitivity study, while Table 2 uses μ = 0.10: ctt runs Table 2's μ = 0.10.",
                       "Porosity: Monte Carlo in a central cube of edge 4.5 d at the start of shear; its s.d. is "
@@ -176,7 +178,13 @@ def member_figures(run_dir: Path, mc_points: int) -> dict[str, Any]:
         "porosity_table": summary.get("porosity_initial"), "e_i": summary.get("youngs_modulus_initial"),
         "e50": summary.get("youngs_modulus_e50"), "n_grains": _grains(run_dir),
         "solver_seconds": status.get("solver_seconds"), "solver": status.get("solver_version"),
+        "unbalanced_mean": float(shear["unbalanced"].mean()) if "unbalanced" in shear else None,
         "unbalanced_max": _unbalanced_max(shear),
+        "membrane_share": summary.get("membrane_axial_share_at_peak"),
+        "membrane_pressure": summary.get("membrane_transmitted_pressure_mean"),
+        "membrane_broken": summary.get("membrane_broken_bonds"),
+        "membrane_invaded": summary.get("membrane_invaded_spheres_max"),
+        "sigma_r_mean": summary.get("sigma_r_mean"),
     }
     grains = grain_analysis(run_dir, n_points=mc_points)
     snaps = [s for s in grains["snapshots"] if s.get("mc_porosity") is not None]
@@ -279,7 +287,20 @@ def case_rows(case: Case, members: Sequence[MemberResult]) -> dict[str, str]:
         "porosity_sd_eq3": _cell(series_values["porosity_sd_eq3"], 1, 3),
         "peak_strain": _cell(series_values["peak_strain"], 100, 3),
         "max_fn": _cell([m.figures.get("max_normal_force") for m in full], 1, 3),
+        "unbalanced": _cell([m.figures.get("unbalanced_mean") for m in full], 1, 2) + (
+            f"; largest {fmt(max(m.figures.get('unbalanced_max') or 0.0 for m in full), 1, 2)}" if full else ""),
+        "sigma_r": _cell([m.figures["sigma_r_mean"] / m.sigma3 for m in full if m.figures.get("sigma_r_mean")], 1, 3),
     })
+    if case.boundary != "membrane":
+        cells.update({k: "–" for k in ("membrane_share", "membrane_pressure", "membrane_broken", "membrane_invaded")})
+    else:
+        cells.update({
+            "membrane_share": _cell([m.figures.get("membrane_share") for m in full], 100, 2),
+            "membrane_pressure": _cell([m.figures["membrane_pressure"] / m.sigma3 for m in full
+                                        if m.figures.get("membrane_pressure")], 1, 3),
+            "membrane_broken": _cell([m.figures.get("membrane_broken") for m in full], 1, 3),
+            "membrane_invaded": _cell([m.figures.get("membrane_invaded") for m in full], 1, 3),
+        })
     for m in full:
         if m.packing == 0:
             for name in ("normal", "tangential"):
@@ -346,15 +367,26 @@ def page_body(results: dict[str, list[MemberResult]], figure_dir: Path, cost: li
                 ("porosity, whole sample, start of shear", None, "porosity_table"),
                 ("porosity s.d., Eq. 3 (corrected)", "porosity_sd", "porosity_sd_eq3"),
                 ("largest normal contact force at the end (N)", None, "max_fn"),
+                ("σr over σ3, mean over shear", None, "sigma_r"),
+                ("unbalanced-force index in shear (Eq. 7 estimate), mean", None, "unbalanced"),
+                ("membrane's share of the deviator force at the peak (%)", "membrane_share", "membrane_share"),
+                ("pressure the membrane transmits over σ3, mean", None, "membrane_pressure"),
+                ("membrane bonds broken", None, "membrane_broken"),
+                ("membrane spheres sunk into the sample, most", None, "membrane_invaded"),
                 ("peak q at half I", None, "half_rate"),
                 ("runs", None, "runs")]
+        if not any(c.boundary == "membrane" for c in cases):
+            rows = [row for row in rows if not row[2].startswith("membrane_")]
         for sigma3, (normal, tangential) in ref.get("forces", {}).items():
             rows += [(f"largest normal force at the end, {sigma3 / 1e3:g} kPa (N)", normal, f"fn_{sigma3:g}"),
                      (f"largest tangential force at the end, {sigma3 / 1e3:g} kPa (N)", tangential, f"ft_{sigma3:g}")]
         for label, ref_key, key in rows:
             paper_value = ref_key if isinstance(ref_key, float) else ref.get(ref_key) if ref_key else None
             scale = 100 if key == "peak_strain" else 1
-            shown = fmt(paper_value, scale, 4) if paper_value is not None else "–"
+            shown = paper_value if isinstance(paper_value, str) else fmt(paper_value, scale, 4) \
+                if paper_value is not None else "–"
+            if isinstance(paper_value, str):
+                paper_value = None  # words: no difference to compute
             body.append(f"| {label} | {shown} | " + " | ".join(
                 _with_difference(cells[c.key], key, paper_value, scale) if key in cells[c.key] else "not run"
                 for c in cases) + " |")
