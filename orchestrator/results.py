@@ -25,7 +25,8 @@ from orchestrator.engines.contract import DONE
 from orchestrator.parse.outputs import run_engine
 from orchestrator.parse.table import parse_run
 from orchestrator.report import plots
-from orchestrator.run.rundir import BONDS_CSV, MEMBRANE_CSV, MEMBRANE_PROFILE_CSV, PLOT, RESULTS, SPEC, SUMMARY, RunDir
+from orchestrator.run.rundir import (BONDS_CSV, MEMBRANE_CSV, MEMBRANE_PROFILE_CSV, PLOT, PLOT_PDF, RESULTS, SPEC,
+                                     SUMMARY, RunDir)
 
 #: what a damaged or foreign directory makes the parser or the analysis raise
 _DAMAGED = (OSError, ValueError, KeyError, TypeError, IndexError)
@@ -159,7 +160,7 @@ def unload_reload_summary(table: pd.DataFrame) -> dict[str, Any]:
 
 
 def write_results(run: RunDir, outputs: Outputs, summary: dict[str, Any]) -> None:
-    """Write results.csv, the membrane's tables, plot.png and summary.json (in this order, each
+    """Write results.csv, the membrane's tables, plot.png and plot.pdf and summary.json (in this order, each
     atomically; summary.json last, so that it is there only with the files it summarizes)."""
     files: dict[str, str | bytes] = {RESULTS: outputs.table.to_csv(index=False)}
     if outputs.membrane is not None:
@@ -168,10 +169,30 @@ def write_results(run: RunDir, outputs: Outputs, summary: dict[str, Any]) -> Non
         files[MEMBRANE_PROFILE_CSV] = outputs.membrane_profile.to_csv(index=False)
     if outputs.bonds is not None:
         files[BONDS_CSV] = outputs.bonds.to_csv(index=False)
-    files[PLOT] = plots.test_plot_png(outputs.table, run.path.name)
+    figures = plots.test_plot_files(outputs.table, plots.plot_title(run.path.name, test_conditions(run, summary)))
+    files[PLOT], files[PLOT_PDF] = figures["png"], figures["pdf"]
     for name, data in files.items():
         run.write_file(name, data)
     run.write_json(SUMMARY, summary)
+
+
+def test_conditions(run: RunDir, summary: dict[str, Any]) -> dict[str, Any]:
+    """What the plot's title gives of the test: σ3, engine, grain count, initial porosity, inertia
+    number (each None when the run directory cannot tell)."""
+    from orchestrator.engines.contract import PLAN_JSON
+
+    out: dict[str, Any] = {"porosity": summary.get("porosity_initial")}
+    try:
+        spec = run.spec_data()
+        out.update(sigma3=float(spec["stages"]["isotropic"]["sigma3"]), engine=spec.get("engine"),
+                   inertia_number=spec["stages"]["shear"].get("inertia_number"))
+    except (CttError, KeyError, TypeError, ValueError):
+        pass
+    try:
+        out["grains"] = int(json.loads((run.path / PLAN_JSON).read_text())["n_particles"])
+    except (OSError, KeyError, TypeError, ValueError):
+        pass
+    return out
 
 
 def finish(run: RunDir, stdout: Optional[str] = None) -> tuple[pd.DataFrame, dict[str, Any]]:

@@ -148,7 +148,21 @@ def test_write_results_writes_strict_json_for_a_summary_with_nan(run):
     assert run.summary()["poisson_ratio_initial"] is None
     pd.testing.assert_frame_equal(run.results(), table)
     assert (run.path / "plot.png").stat().st_size > 1000
+    assert (run.path / "plot.pdf").read_bytes()[:5] == b"%PDF-"  # the lab report's figure, also as PDF
     assert not (run.path / "membrane.csv").exists()
+
+
+def test_plot_title_gives_the_conditions_and_the_peak_is_the_largest_q():
+    from orchestrator.report.plots import peak_point, plot_title
+
+    title = plot_title("smoke-1a2b3c4d", {"sigma3": 1.0e5, "engine": "yade", "grains": 389, "porosity": 0.4213,
+                                           "inertia_number": 1.0e-3})
+    assert title == "smoke-1a2b3c4d\nσ3 = 100 kPa, yade, 389 grains, n0 = 0.421, I = 0.001"
+    assert plot_title("bare", {"sigma3": None}) == "bare"
+    table = _table()
+    shear = table[table["stage"] == "shear"]
+    eps, q = peak_point(table)
+    assert q == shear["q"].max() and eps == shear.loc[shear["q"].idxmax(), "eps_a"]
 
 
 # --------------------------------------------------------------------------- the readers' users

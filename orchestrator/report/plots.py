@@ -1,4 +1,6 @@
-"""Plots of one test: q-εa and εv-εa (analysis computes, plotting draws).
+"""Plots of one test as a lab report shows them: q-εa with the peak marked, εv-εa, the stress
+ratio σ1/σ3-εa and the p-q stress path, titled with the test's conditions (analysis computes,
+plotting draws).
 
 matplotlib costs about 0.3 s to import and some more to load its fonts, so it is imported on first
 use. :func:`warm_up` does both in a background thread; it runs whenever a solver starts (a hook of
@@ -19,8 +21,8 @@ from orchestrator.run import process as runner
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
-#: Margins of the two-panel test plot (figure fractions), in place of a tight_layout pass.
-_MARGINS = {"left": 0.13, "right": 0.97, "bottom": 0.08, "top": 0.93, "hspace": 0.16}
+#: Margins of the four-panel test plot (figure fractions), in place of a tight_layout pass.
+_MARGINS = {"left": 0.09, "right": 0.98, "bottom": 0.08, "top": 0.88, "hspace": 0.30, "wspace": 0.28}
 
 _warm_lock = threading.Lock()
 _warm_thread: Optional[threading.Thread] = None
@@ -73,15 +75,67 @@ def pyplot() -> Any:
 runner.add_solver_start_hook(warm_up)
 
 
-def plot_stress_strain(table: pd.DataFrame, ax: Optional[Axes] = None, label: str = "") -> Axes:
-    """Deviator stress q (kPa) against axial strain (%)."""
+def plot_stress_strain(table: pd.DataFrame, ax: Optional[Axes] = None, label: str = "",
+                       mark_peak: bool = False) -> Axes:
+    """Deviator stress q (kPa) against axial strain (%); ``mark_peak``: the peak as a point, labelled."""
     ax = ax or pyplot().gca()
     shear = table[table["stage"] == "shear"]
     ax.plot(100 * shear["eps_a"], shear["q"] / 1e3, label=label or None)
+    if mark_peak and len(shear):
+        eps, q = peak_point(table)
+        ax.plot([100 * eps], [q / 1e3], "o", color="C3", ms=5)
+        late = eps > 0.6 * float(shear["eps_a"].max())  # keep the label inside the axes
+        ax.annotate(f"peak {q / 1e3:.1f} kPa at {100 * eps:.2f} %", (100 * eps, q / 1e3), textcoords="offset points",
+                    xytext=(-6 if late else 6, -14), ha="right" if late else "left", fontsize=8, color="C3")
     ax.set_xlabel("axial strain εa (%)")
     ax.set_ylabel("deviator stress q (kPa)")
     ax.grid(alpha=0.3)
     return ax
+
+
+def peak_point(table: pd.DataFrame) -> tuple[float, float]:
+    """(εa, q) of the shear stage's largest deviator stress (its first row if there are several)."""
+    shear = table[table["stage"] == "shear"]
+    i = int(shear["q"].to_numpy().argmax())
+    return float(shear["eps_a"].iloc[i]), float(shear["q"].iloc[i])
+
+
+def plot_stress_ratio(table: pd.DataFrame, ax: Optional[Axes] = None) -> Axes:
+    """The principal stress ratio σ1/σ3 = σa/σr against axial strain (%)."""
+    ax = ax or pyplot().gca()
+    shear = table[table["stage"] == "shear"]
+    ax.plot(100 * shear["eps_a"], shear["sigma_a"] / shear["sigma_r"])
+    ax.set_xlabel("axial strain εa (%)")
+    ax.set_ylabel("stress ratio σ1/σ3")
+    ax.grid(alpha=0.3)
+    return ax
+
+
+def plot_stress_path(table: pd.DataFrame, ax: Optional[Axes] = None) -> Axes:
+    """The effective stress path q against p (kPa), the isotropic stage's last state first."""
+    ax = ax or pyplot().gca()
+    shear = table[table["stage"] == "shear"]
+    ax.plot(shear["p"] / 1e3, shear["q"] / 1e3)
+    ax.set_xlabel("mean stress p (kPa)")
+    ax.set_ylabel("deviator stress q (kPa)")
+    ax.grid(alpha=0.3)
+    return ax
+
+
+def plot_title(name: str, conditions: dict[str, Any]) -> str:
+    """The run's name and, on a second line, the test's conditions (those that are known)."""
+    parts = []
+    if conditions.get("sigma3") is not None:
+        parts.append(f"σ3 = {conditions['sigma3'] / 1e3:g} kPa")
+    if conditions.get("engine"):
+        parts.append(str(conditions["engine"]))
+    if conditions.get("grains") is not None:
+        parts.append(f"{int(conditions['grains'])} grains")
+    if conditions.get("porosity") is not None:
+        parts.append(f"n0 = {conditions['porosity']:.3f}")
+    if conditions.get("inertia_number") is not None:
+        parts.append(f"I = {conditions['inertia_number']:.2g}")
+    return name + ("\n" + ", ".join(parts) if parts else "")
 
 
 def plot_volumetric(table: pd.DataFrame, ax: Optional[Axes] = None, label: str = "") -> Axes:
@@ -96,23 +150,39 @@ def plot_volumetric(table: pd.DataFrame, ax: Optional[Axes] = None, label: str =
     return ax
 
 
-def test_plot_png(table: pd.DataFrame, title: str) -> bytes:
-    """The two standard panels as PNG bytes (the caller writes them where it wants)."""
+def test_plot_files(table: pd.DataFrame, title: str) -> dict[str, bytes]:
+    """The test's four panels as {"png": bytes, "pdf": bytes} (the caller writes them where it wants)."""
     import io
 
-    buffer = io.BytesIO()
-    save_test_plot(table, buffer, title)
-    return buffer.getvalue()
+    plt = pyplot()
+    fig = _test_figure(plt, table, title)
+    out = {}
+    for kind in ("png", "pdf"):
+        buffer = io.BytesIO()
+        if kind == "png":  # fast zlib level: 3x faster encode
+            fig.savefig(buffer, dpi=130, format="png", pil_kwargs={"compress_level": 1})
+        else:
+            fig.savefig(buffer, format="pdf")
+        out[kind] = buffer.getvalue()
+    plt.close(fig)
+    return out
 
 
 def save_test_plot(table: pd.DataFrame, path, title: str):
-    """The two standard panels in one PNG (``path``: a file name or a binary file object)."""
+    """The four panels in one PNG (``path``: a file name or a binary file object)."""
     plt = pyplot()
-    fig, (top, bottom) = plt.subplots(2, 1, figsize=(6, 7), sharex=True)
-    plot_stress_strain(table, top)
-    plot_volumetric(table, bottom)
-    fig.suptitle(title)
-    fig.subplots_adjust(**_MARGINS)
-    fig.savefig(path, dpi=130, format="png", pil_kwargs={"compress_level": 1})  # fast zlib level: 3x faster encode
+    fig = _test_figure(plt, table, title)
+    fig.savefig(path, dpi=130, format="png", pil_kwargs={"compress_level": 1})
     plt.close(fig)
     return path
+
+
+def _test_figure(plt: Any, table: pd.DataFrame, title: str) -> Any:
+    fig, axes = plt.subplots(2, 2, figsize=(10, 7.5))
+    plot_stress_strain(table, axes[0, 0], mark_peak=True)
+    plot_volumetric(table, axes[1, 0])
+    plot_stress_ratio(table, axes[0, 1])
+    plot_stress_path(table, axes[1, 1])
+    fig.suptitle(title, fontsize=11)
+    fig.subplots_adjust(**_MARGINS)
+    return fig

@@ -43,6 +43,7 @@ STATUS = "status.json"
 RESULTS = "results.csv"
 SUMMARY = "summary.json"
 PLOT = "plot.png"
+PLOT_PDF = "plot.pdf"
 #: with a membrane: its own table per shear row, and its radius profiles
 MEMBRANE_CSV = "membrane.csv"
 MEMBRANE_PROFILE_CSV = "membrane_profile.csv"
