@@ -168,15 +168,6 @@ def test_plot_files(table: pd.DataFrame, title: str) -> dict[str, bytes]:
     return out
 
 
-def save_test_plot(table: pd.DataFrame, path, title: str):
-    """The four panels in one PNG (``path``: a file name or a binary file object)."""
-    plt = pyplot()
-    fig = _test_figure(plt, table, title)
-    fig.savefig(path, dpi=130, format="png", pil_kwargs={"compress_level": 1})
-    plt.close(fig)
-    return path
-
-
 def _test_figure(plt: Any, table: pd.DataFrame, title: str) -> Any:
     fig, axes = plt.subplots(2, 2, figsize=(10, 7.5))
     plot_stress_strain(table, axes[0, 0], mark_peak=True)
