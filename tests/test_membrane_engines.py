@@ -70,6 +70,24 @@ def test_membrane_renders_for_both_engines_from_one_description():
     assert "bond_coeff      1 250.0 $(sqrt(" in files["liggghts"]["in.triaxial"]
 
 
+def test_end_rows_settle_free_and_are_clamped_or_left_sliding_in_shear_as_the_spec_says():
+    from orchestrator.api import render_spec
+
+    spec = rebuild(load_spec(MEMBRANE), {"engine": "liggghts"})
+    clamped = render_spec(spec).files["in.triaxial"]
+    sliding = render_spec(rebuild(spec, {"boundary": {"end_rows": "sliding"}})).files["in.triaxial"]
+    settle = "fix mv_mtop m_top move variable NULL NULL NULL NULL NULL v_vtop"  # radially free while settling
+    assert settle in clamped and settle in sliding
+    assert "fix mv_mbot m_bot move linear 0.0 0.0 0.0" in clamped and "unfix m_press_e" in clamped
+    assert "fix mv_mbot m_bot move linear NULL NULL 0.0" in sliding and "unfix m_press_e" not in sliding
+    record = json.loads(render_spec(rebuild(spec, {"engine": "yade", "boundary": {"end_rows": "sliding"}}))
+                        .files["membrane.json"])
+    assert record["end_rows"] == "sliding"
+    # the creep limit: a tenth of what the shear's strain rate does to R in one control interval
+    plan = json.loads(render_spec(spec).files["plan.json"])
+    assert record["creep_limit"] == pytest.approx(0.1 * plan["strain_rate"] * plan["control_time"] * plan["radius0"])
+
+
 @pytest.mark.solver
 def test_membrane_volume_equals_the_cylinder_right_after_installation(membrane_run):
     stdout = (membrane_run.path / "stdout.txt").read_text()
