@@ -131,9 +131,14 @@ PAPERS: dict[str, dict[str, Any]] = {
                       "YADE: not run (gravity deposition of 32886 grains at YADE's speed on this machine would "
                       "take longer than the rest of this page together)."]},
     "004": {"title": "Seed 004: 4 mm glass beads, dense (e = 0.58), σ3 = 50/100/200 kPa, rolling resistance",
-            "peak_strain": 0.02,
+            "peak_strain": 0.02, "porosity_whole": 0.367,  # e = 0.58 ± 0.01 of its specimens
             "notes": ["The text available lists the contact parameters' symbols but not their values: the "
-                      "configs' Hertz E = 7 GPa (glass: about 70 GPa), μ = 0.3, μr = 0.05 are assumptions (configs/series_seed004.yaml).",
+                      "configs' Hertz E = 7 GPa (glass: about 70 GPa), μ = 0.3, μr = 0.05 are assumptions (configs/series_seed004.yaml); "
+                      "7 GPa keeps the stiffness number (E/p)^(2/3) above 1000 at 200 kPa, where strength no longer "
+                      "depends on the grains' stiffness.",
+                      "Porosity: its specimens' void ratio 0.58 (n = 0.367) is of the whole specimen; ctt's whole-sample "
+                      "porosity counts the grains in the cylinder (docs/method.md, generation: frictionless compaction "
+                      "inside a wall 12.5 grains across ends at the densest random packing the wall allows).",
                       "LIGGGHTS only: YADE's Hertz contact (ViscElPhys) has no rolling resistance, and ctt refuses "
                       "the spec for YADE rather than run it without (docs/engines.md)."]},
 }
@@ -307,6 +312,7 @@ def case_rows(case: Case, members: Sequence[MemberResult]) -> dict[str, str]:
                 value = m.figures.get(f"max_{name}_force")
                 cells[f"f{name[0]}_{m.sigma3:g}"] = fmt(value, 1, 3)
                 cells[f"f{name[0]}_{m.sigma3:g}_mean"] = value if isinstance(value, (int, float)) else None
+    cells["porosity_table_mean"] = _stats([m.figures.get("porosity_table") for m in full])[0]
     half = [m for m in members if m.inertia_factor == 0.5 and m.figures]
     base = [m for m in members if m.inertia_factor == 1.0 and m.packing == 0 and m.figures
             and half and m.sigma3 == half[0].sigma3]
@@ -364,7 +370,7 @@ def page_body(results: dict[str, list[MemberResult]], figure_dir: Path, cost: li
                 ("φ per σ3, first packing", None, "phi_members"),
                 ("strain at peak (%)", "peak_strain", "peak_strain"),
                 ("porosity, Monte Carlo, start of shear", "porosity", "porosity"),
-                ("porosity, whole sample, start of shear", None, "porosity_table"),
+                ("porosity, whole sample, start of shear", "porosity_whole", "porosity_table"),
                 ("porosity s.d., Eq. 3 (corrected)", "porosity_sd", "porosity_sd_eq3"),
                 ("largest normal contact force at the end (N)", None, "max_fn"),
                 ("σr over σ3, mean over shear", None, "sigma_r"),
