@@ -347,6 +347,8 @@ def _figures(case: Case, members: Sequence[MemberResult], out: Path) -> list[str
     folder = out / case.key
     folder.mkdir(parents=True, exist_ok=True)
     saved = save_series_figures(triples, folder, fit_series(triples, cohesion_fixed=True))
+    for path in (p for paths in saved.values() for p in paths if p.suffix != ".png"):
+        path.unlink()  # the page shows the PNGs; the PDFs stay with `ctt report`
     return [str(p.relative_to(out.parent)) for paths in saved.values() for p in paths if p.suffix == ".png"]
 
 
