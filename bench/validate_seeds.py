@@ -13,13 +13,12 @@ ordinary run directory under --runs-dir, so a rerun (or `make validate-seeds` af
 session) starts only what has not finished, and --page-only writes the page from whatever has.
 
 Where a paper's test is out of reach on this machine at its own settings, the case says what it
-changes (a larger inertia number, fewer grains) and the page states it beside the numbers.
+changes (a larger inertia number) and the page states it beside the numbers.
 Seeds 002 and 003 have their own pages (periodic.md, bonds.md); this page links them.
 """
 
 from __future__ import annotations
 
-import json
 import math
 import shutil
 import sys
@@ -81,7 +80,9 @@ class Case:
 
     def series(self, packing: int, inertia_factor: float = 1.0) -> Series:
         """Packing ``packing``'s series over the paper's pressures (only the highest at another rate)."""
-        pressures = self.pressures() if inertia_factor == 1.0 else [max(self.pressures())]
+        pressures = self.pressures()
+        if inertia_factor != 1.0:
+            pressures = [max(pressures)]
         return build_series(self.data(packing, inertia_factor), f"{self.series_file} ({self.key})",
                             ROOT / "configs", sweep={SIGMA3: pressures})
 
@@ -105,8 +106,8 @@ CASES: tuple[Case, ...] = (
          {INERTIA: 1.0e-3}, "I = 1e-3 (the paper: 1e-4), to set beside YADE's rows at the same rate"),
     Case("s000-lame-yade", "000", "series_seed000.yaml", "yade", "lame_wall", {INERTIA: 1.0e-3}, YADE_RATE),
     Case("s001-lame-liggghts", "001", "series_seed001.yaml", "liggghts", "lame_wall", {INERTIA: 1.0e-3},
-         "I = 1e-3 (the paper loads at 1 mm/min; ctt's default 1e-4 would take 10-12 h of shear per member on "
-         "one core of this machine, see the estimate below)"),
+         "I = 1e-3 (the paper loads at 1 mm/min; ctt's default 1e-4 would take the hours of the estimate "
+         "below)"),
     Case("s000-membrane-liggghts", "000", "series_seed000.yaml", "liggghts", "membrane", MEMBRANE_000),
     Case("s000-membrane-yade", "000", "series_seed000.yaml", "yade", "membrane",
          {**MEMBRANE_000, INERTIA: 1.0e-3}, YADE_RATE),
@@ -157,6 +158,7 @@ class MemberResult:
     run_dir: Optional[Path]
     state: str
     figures: dict[str, Any] = field(default_factory=dict)
+    table: Optional[pd.DataFrame] = None  # results.csv of a finished run
 
 
 def member_dir(runs_dir: Path, series: Series, index: int) -> Path:
@@ -164,50 +166,36 @@ def member_dir(runs_dir: Path, series: Series, index: int) -> Path:
     return run_dir_for(runs_dir, spec.name, spec_hash(spec)).path
 
 
-def member_figures(run_dir: Path, mc_points: int) -> dict[str, Any]:
-    """Peak, strain at peak, porosity (table and Monte Carlo), largest contact forces, cost."""
+def member_figures(run: RunDir, table: pd.DataFrame, mc_points: int) -> dict[str, Any]:
+    """What the page takes of a finished run: its summary's peak, porosity, σr and membrane figures,
+    the peak state (for the Mohr fit), the unbalanced-force index over shear, the Monte Carlo
+    porosity and the largest contact forces, and the cost."""
     from orchestrator.analysis.grains import grain_analysis
     from orchestrator.analysis.mohr import peak_state
 
-    run = RunDir(run_dir)
-    table = run.results()
-    summary = json.loads((run_dir / "summary.json").read_text()) if (run_dir / "summary.json").exists() else {}
-    status = run.read_status()
+    summary, status = run.summary(), run.read_status()
     peak = peak_state(table)
-    shear = table[table["stage"] == "shear"]
-    i_peak = int(shear["q"].to_numpy().argmax())
+    unbalanced = table.loc[table["stage"] == "shear", "unbalanced"]
     out: dict[str, Any] = {
-        "last_step": int(table["step"].iloc[-1]), "sigma1": peak.sigma1, "sigma3": peak.sigma3, "q_peak": float(shear["q"].iloc[i_peak]),
-        "eps_a_peak": float(shear["eps_a"].iloc[i_peak]), "eps_a_end": float(shear["eps_a"].iloc[-1]),
-        "phi_peak": math.degrees(math.asin((peak.sigma1 - peak.sigma3) / (peak.sigma1 + peak.sigma3))),
-        "porosity_table": summary.get("porosity_initial"), "e_i": summary.get("youngs_modulus_initial"),
-        "e50": summary.get("youngs_modulus_e50"), "n_grains": _grains(run_dir),
+        "last_step": int(table["step"].iloc[-1]), "sigma1": peak.sigma1, "sigma3": peak.sigma3,
+        "q_peak": summary.get("peak_q"), "eps_a_peak": summary.get("eps_a_at_peak"),
+        "eps_a_end": summary.get("eps_a_reached"), "phi_peak": summary.get("friction_angle_peak_deg"),
+        "porosity_table": summary.get("porosity_initial"), "sigma_r_mean": summary.get("sigma_r_mean"),
+        "n_grains": run.plan().get("n_particles"),
         "solver_seconds": status.get("solver_seconds"), "solver": status.get("solver_version"),
-        "unbalanced_mean": float(shear["unbalanced"].mean()) if "unbalanced" in shear else None,
-        "unbalanced_max": _unbalanced_max(shear),
+        "unbalanced_mean": float(unbalanced.mean()), "unbalanced_max": float(unbalanced.max()),
         "membrane_share": summary.get("membrane_axial_share_at_peak"),
         "membrane_pressure": summary.get("membrane_transmitted_pressure_mean"),
         "membrane_broken": summary.get("membrane_broken_bonds"),
         "membrane_invaded": summary.get("membrane_invaded_spheres_max"),
-        "sigma_r_mean": summary.get("sigma_r_mean"),
     }
-    grains = grain_analysis(run_dir, n_points=mc_points)
+    grains = grain_analysis(run.path, n_points=mc_points)
     snaps = [s for s in grains["snapshots"] if s.get("mc_porosity") is not None]
     if snaps:
         out.update(mc_porosity=snaps[0]["mc_porosity"], mc_sd_eq3=snaps[0]["mc_std_auvinet_bouvard"])
     end = grains.get("end_of_test") or {}
     out.update(max_normal_force=end.get("max_normal_force"), max_tangential_force=end.get("max_tangential_force"))
     return out
-
-
-def _grains(run_dir: Path) -> Optional[int]:
-    plan = run_dir / "plan.json"
-    return json.loads(plan.read_text()).get("n_particles") if plan.exists() else None
-
-
-def _unbalanced_max(shear: pd.DataFrame) -> Optional[float]:
-    values = shear["unbalanced"].to_numpy(dtype=float) if "unbalanced" in shear else np.array([])
-    return float(np.nanmax(values)) if len(values) else None
 
 
 def collect(case: Case, runs_dir: Path, packings: int, mc_points: int) -> list[MemberResult]:
@@ -222,10 +210,12 @@ def collect(case: Case, runs_dir: Path, packings: int, mc_points: int) -> list[M
             if not path.exists():
                 out.append(MemberResult(case.key, packing, factor, sigma3, None, "not run"))
                 continue
-            state = RunDir(path).read_status().get("state", "unknown")
+            run = RunDir(path)
+            state = run.read_status().get("state", "unknown")
             result = MemberResult(case.key, packing, factor, sigma3, path, state)
             if state == "finished" and (path / RESULTS).exists():
-                result.figures = member_figures(path, mc_points)
+                result.table = run.results()
+                result.figures = member_figures(run, result.table, mc_points)
             out.append(result)
     return out
 
@@ -268,7 +258,7 @@ def _mohr(members: Sequence[MemberResult]) -> dict[int, Any]:
         allp = [m for m in members if m.packing == packing and m.inertia_factor == 1.0]
         if done and len(done) == len(allp):
             fits[packing] = fit_mohr_coulomb([m.figures["sigma1"] for m in done],
-                                             [m.figures["sigma3"] for m in done], True)
+                                             [m.figures["sigma3"] for m in done], cohesion_fixed=True)
     return fits
 
 
@@ -281,6 +271,7 @@ def case_rows(case: Case, members: Sequence[MemberResult]) -> dict[str, str]:
         "porosity": [m.figures.get("mc_porosity") for m in full],
         "porosity_sd_eq3": [m.figures.get("mc_sd_eq3") for m in full],
         "peak_strain": [m.figures["eps_a_peak"] for m in full],
+        "porosity_table": [m.figures.get("porosity_table") for m in full],
     }
     cells: dict[str, Any] = {f"{k}_mean": _stats(v)[0] for k, v in series_values.items()}
     cells.update({
@@ -288,7 +279,7 @@ def case_rows(case: Case, members: Sequence[MemberResult]) -> dict[str, str]:
         "phi_members": ", ".join(f"{fmt(m.sigma3, 1e-3)} kPa: {fmt(m.figures['phi_peak'], 1, 3)}°"
                                  for m in full if m.packing == 0) or "not run",
         "porosity": _cell(series_values["porosity"], 1, 4),
-        "porosity_table": _cell([m.figures.get("porosity_table") for m in full], 1, 4),
+        "porosity_table": _cell(series_values["porosity_table"], 1, 4),
         "porosity_sd_eq3": _cell(series_values["porosity_sd_eq3"], 1, 3),
         "peak_strain": _cell(series_values["peak_strain"], 100, 3),
         "max_fn": _cell([m.figures.get("max_normal_force") for m in full], 1, 3),
@@ -312,7 +303,6 @@ def case_rows(case: Case, members: Sequence[MemberResult]) -> dict[str, str]:
                 value = m.figures.get(f"max_{name}_force")
                 cells[f"f{name[0]}_{m.sigma3:g}"] = fmt(value, 1, 3)
                 cells[f"f{name[0]}_{m.sigma3:g}_mean"] = value if isinstance(value, (int, float)) else None
-    cells["porosity_table_mean"] = _stats([m.figures.get("porosity_table") for m in full])[0]
     half = [m for m in members if m.inertia_factor == 0.5 and m.figures]
     base = [m for m in members if m.inertia_factor == 1.0 and m.packing == 0 and m.figures
             and half and m.sigma3 == half[0].sigma3]
@@ -343,7 +333,7 @@ def _figures(case: Case, members: Sequence[MemberResult], out: Path) -> list[str
     first = [m for m in members if m.packing == 0 and m.inertia_factor == 1.0]
     if not first or not all(m.figures for m in first):
         return []
-    triples = [(f"{m.sigma3 / 1e3:g} kPa", m.sigma3, RunDir(m.run_dir).results()) for m in first]
+    triples = [(f"{m.sigma3 / 1e3:g} kPa", m.sigma3, m.table) for m in first]
     folder = out / case.key
     folder.mkdir(parents=True, exist_ok=True)
     saved = save_series_figures(triples, folder, fit_series(triples, cohesion_fixed=True))

@@ -169,14 +169,14 @@ def write_results(run: RunDir, outputs: Outputs, summary: dict[str, Any]) -> Non
         files[MEMBRANE_PROFILE_CSV] = outputs.membrane_profile.to_csv(index=False)
     if outputs.bonds is not None:
         files[BONDS_CSV] = outputs.bonds.to_csv(index=False)
-    figures = plots.test_plot_files(outputs.table, plots.plot_title(run.path.name, test_conditions(run, summary)))
+    figures = plots.figure_files(outputs.table, plots.plot_title(run.path.name, plot_conditions(run, summary)))
     files[PLOT], files[PLOT_PDF] = figures["png"], figures["pdf"]
     for name, data in files.items():
         run.write_file(name, data)
     run.write_json(SUMMARY, summary)
 
 
-def test_conditions(run: RunDir, summary: dict[str, Any]) -> dict[str, Any]:
+def plot_conditions(run: RunDir, summary: dict[str, Any]) -> dict[str, Any]:
     """What the plot's title gives of the test: σ3, engine, grain count, initial porosity, inertia
     number (each None when the run directory cannot tell)."""
     from orchestrator.engines.contract import PLAN_JSON

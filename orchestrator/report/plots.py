@@ -150,7 +150,7 @@ def plot_volumetric(table: pd.DataFrame, ax: Optional[Axes] = None, label: str =
     return ax
 
 
-def test_plot_files(table: pd.DataFrame, title: str) -> dict[str, bytes]:
+def figure_files(table: pd.DataFrame, title: str) -> dict[str, bytes]:
     """The test's four panels as {"png": bytes, "pdf": bytes} (the caller writes them where it wants)."""
     import io
 
