@@ -132,8 +132,9 @@ def run_spec(spec_path: Path, runs_root: Path, *, engine: Optional[str] = None, 
 
 
 def run_loaded(spec: Spec, runs_root: Path, *, source: str = "<spec>", force: bool = False, quiet: bool = False,
-               np: int = 1, timeout: float = DEFAULT_TIMEOUT, wait: bool = True) -> RunDir:
-    """Render, run and analyse a validated spec (see :func:`run_spec`).
+               np: int = 1, timeout: float = DEFAULT_TIMEOUT, wait: bool = True, figures: bool = True) -> RunDir:
+    """Render, run and analyse a validated spec (see :func:`run_spec`; ``figures``: False skips
+    plot.png and plot.pdf, as a diagnosis does for its many runs).
 
     The run directory is locked while ctt works in it: another ctt on the same spec waits for it
     (or, with ``wait=False``, RunBusy). A directory that is not reused (failed, interrupted, made
@@ -144,7 +145,8 @@ def run_loaded(spec: Spec, runs_root: Path, *, source: str = "<spec>", force: bo
     run = run_dir_for(runs_root, spec.name, rendered.spec_hash)
     try:
         with run_lock(run, wait=wait, on_wait=_say, should_stop=check_stop):
-            return _run_locked(run, spec, rendered, command, force=force, quiet=quiet, np=np, timeout=timeout)
+            return _run_locked(run, spec, rendered, command, force=force, quiet=quiet, np=np, timeout=timeout,
+                               figures=figures)
     except OSError as exc:
         raise WriteFailed(f"{describe_failure(exc)} (run directory kept: {run.path})") from None
 
@@ -170,7 +172,7 @@ def _fresh_directory(run: RunDir, rendered: Rendered, force: bool) -> bool:
 
 
 def _run_locked(run: RunDir, spec: Spec, rendered: Rendered, command: SolverCommand, *, force: bool, quiet: bool,
-                np: int, timeout: float) -> RunDir:
+                np: int, timeout: float, figures: bool) -> RunDir:
     if not _fresh_directory(run, rendered, force):
         return run
     close: Callable[[], None] = lambda: None
@@ -185,7 +187,7 @@ def _run_locked(run: RunDir, spec: Spec, rendered: Rendered, command: SolverComm
         close()
         stdout = run.stdout() or ""
         try:
-            _, summary = finish(run, stdout)
+            _, summary = finish(run, stdout, figures)
         except CttError as exc:
             run.write_status(state="failed", reason=f"parsing failed: {exc}")
             raise

@@ -159,9 +159,10 @@ def unload_reload_summary(table: pd.DataFrame) -> dict[str, Any]:
             "ur_eps_a_top": loop.eps_a_top, "ur_eps_a_bottom": loop.eps_a_bottom, "ur_closed": loop.closed}
 
 
-def write_results(run: RunDir, outputs: Outputs, summary: dict[str, Any]) -> None:
-    """Write results.csv, the membrane's tables, plot.png and plot.pdf and summary.json (in this order, each
-    atomically; summary.json last, so that it is there only with the files it summarizes)."""
+def write_results(run: RunDir, outputs: Outputs, summary: dict[str, Any], figures: bool = True) -> None:
+    """Write results.csv, the membrane's tables, plot.png and plot.pdf (unless ``figures`` is
+    False) and summary.json (in this order, each atomically; summary.json last, so that it is there
+    only with the files it summarizes)."""
     files: dict[str, str | bytes] = {RESULTS: outputs.table.to_csv(index=False)}
     if outputs.membrane is not None:
         files[MEMBRANE_CSV] = outputs.membrane.to_csv(index=False)
@@ -169,8 +170,9 @@ def write_results(run: RunDir, outputs: Outputs, summary: dict[str, Any]) -> Non
         files[MEMBRANE_PROFILE_CSV] = outputs.membrane_profile.to_csv(index=False)
     if outputs.bonds is not None:
         files[BONDS_CSV] = outputs.bonds.to_csv(index=False)
-    figures = plots.figure_files(outputs.table, plots.plot_title(run.path.name, plot_conditions(run, summary)))
-    files[PLOT], files[PLOT_PDF] = figures["png"], figures["pdf"]
+    if figures:
+        drawn = plots.figure_files(outputs.table, plots.plot_title(run.path.name, plot_conditions(run, summary)))
+        files[PLOT], files[PLOT_PDF] = drawn["png"], drawn["pdf"]
     for name, data in files.items():
         run.write_file(name, data)
     run.write_json(SUMMARY, summary)
@@ -195,15 +197,16 @@ def plot_conditions(run: RunDir, summary: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
-def finish(run: RunDir, stdout: Optional[str] = None) -> tuple[pd.DataFrame, dict[str, Any]]:
+def finish(run: RunDir, stdout: Optional[str] = None, figures: bool = True) -> tuple[pd.DataFrame, dict[str, Any]]:
     """Parse a run directory and write results.csv, summary.json and plot.png (and, with a
-    membrane, membrane.csv and membrane_profile.csv); return the table and the summary.
+    membrane, membrane.csv and membrane_profile.csv); return the table and the summary. Without
+    ``figures`` no plot.png and plot.pdf (the runs of a diagnosis: `ctt summarize RUN` draws them).
 
     Raises ParseError (and writes nothing) when the run has no shear rows to summarize.
     """
     outputs = parse_outputs(run)
     summary = summarize_run(run, outputs, stdout)
-    write_results(run, outputs, summary)
+    write_results(run, outputs, summary, figures)
     return outputs.table, summary
 
 

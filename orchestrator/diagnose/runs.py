@@ -187,8 +187,9 @@ class Evaluator:
                 else:
                     self.stats.started += 1
                 series.members.append(Member(i + 1, {"point": spec.name}, spec))
+            # no per-run figures: a diagnosis makes hundreds of runs and reports its own figures
             out = run_series(series, self.runs_root, workers=self.workers, dask=self.dask, timeout=self.timeout,
-                             quiet=True)
+                             quiet=True, figures=False)
             record = json.loads((out / "series.json").read_text())
             for h, member in zip(todo, record["members"]):
                 ok = member["state"] == "finished" and member.get("run_dir")

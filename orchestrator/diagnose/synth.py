@@ -221,7 +221,7 @@ def synth(base: Spec, effects: dict[str, float], sigma3: Sequence[float], out: P
     members = [Member(len(conditions) * r + i + 1, _member_values(s, h, r + 1 if specimens > 1 else None), spec)
                for r, row in enumerate(by_specimen) for i, ((s, h), spec) in enumerate(zip(conditions, row))]
     series = Series(f"synth-{base.name[:40]}", "ctt synth", {}, "product", members)
-    record_dir = run_series(series, Path(runs_root), workers=workers, quiet=True)
+    record_dir = run_series(series, Path(runs_root), workers=workers, quiet=True, figures=False)
     record = json.loads((record_dir / "series.json").read_text())
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)

@@ -152,7 +152,7 @@ def load_series(path: Path, sweep: Optional[dict[str, list[Scalar]]] = None, mod
 
 
 def run_member_task(spec_data: dict[str, Any], runs_root: str, np: int, timeout: float,
-                    force: bool, stop_event: Optional[str] = None) -> dict[str, Any]:
+                    force: bool, figures: bool = True, stop_event: Optional[str] = None) -> dict[str, Any]:
     """Run one member (in a thread or on a Dask worker); never raises, reports how it ended.
     ``stop_event``: the name of the series' Dask stop event (:func:`_watch_dask_stop`)."""
     with contextlib.ExitStack() as stack:
@@ -160,7 +160,7 @@ def run_member_task(spec_data: dict[str, Any], runs_root: str, np: int, timeout:
             request = stack.enter_context(_watch_dask_stop(stop_event))
             if request.event.is_set():  # the series was stopped before this member started
                 return {"state": "not started", "reason": request.reason, "run_dir": None, "seconds": 0.0}
-        return _run_member(spec_data, runs_root, np, timeout, force)
+        return _run_member(spec_data, runs_root, np, timeout, force, figures)
 
 
 @contextlib.contextmanager
@@ -199,13 +199,15 @@ def _watch_dask_stop(name: str) -> Iterator[StopRequest]:
             done.set()
 
 
-def _run_member(spec_data: dict[str, Any], runs_root: str, np: int, timeout: float, force: bool) -> dict[str, Any]:
+def _run_member(spec_data: dict[str, Any], runs_root: str, np: int, timeout: float, force: bool,
+                figures: bool) -> dict[str, Any]:
     from orchestrator.api import run_loaded
 
     spec = Spec.model_validate(spec_data)
     start = time.time()
     try:
-        run = run_loaded(spec, Path(runs_root), source=spec.name, quiet=True, np=np, timeout=timeout, force=force)
+        run = run_loaded(spec, Path(runs_root), source=spec.name, quiet=True, np=np, timeout=timeout, force=force,
+                         figures=figures)
         status = run.read_status()
         return {"state": status.get("state", "unknown"), "reason": status.get("reason"), "run_dir": str(run.path),
                 "seconds": time.time() - start}
@@ -219,8 +221,9 @@ def _run_member(spec_data: dict[str, Any], runs_root: str, np: int, timeout: flo
 
 
 def _execute(series: Series, runs_root: Path, workers: int, np: int, timeout: float, force: bool,
-             dask: Optional[str], quiet: bool) -> list[dict[str, Any]]:
-    payloads = [(spec_to_dict(m.spec), str(runs_root.resolve()), np, timeout, force) for m in series.members]
+             dask: Optional[str], quiet: bool, figures: bool) -> list[dict[str, Any]]:
+    payloads = [(spec_to_dict(m.spec), str(runs_root.resolve()), np, timeout, force, figures)
+                for m in series.members]
     results: list[Optional[dict[str, Any]]] = [None] * len(payloads)
     bar = None
     if not quiet:
@@ -298,15 +301,16 @@ def check_distinct_directories(series: Series, runs_root: Path) -> None:
 
 def run_series(series: Series, runs_root: Path, *, workers: Optional[int] = None, np: int = 1,
                timeout: float = 6 * 3600.0, force: bool = False, dask: Optional[str] = None,
-               quiet: bool = False) -> Path:
-    """Run every member (missing or failed ones only, unless ``force``); write the series directory."""
+               quiet: bool = False, figures: bool = True) -> Path:
+    """Run every member (missing or failed ones only, unless ``force``); write the series directory.
+    ``figures``: False skips each member's plot.png and plot.pdf."""
     workers = workers or os.cpu_count() or 1
     runs_root = Path(runs_root)
     check_distinct_directories(series, runs_root)
     out = runs_root / f"{series.name}-series-{series.digest}"
     out.mkdir(parents=True, exist_ok=True)
     start = time.time()
-    results = _execute(series, runs_root, workers, np, timeout, force, dask, quiet)
+    results = _execute(series, runs_root, workers, np, timeout, force, dask, quiet, figures)
     table = member_rows(series, results)
     table.to_csv(out / "members.csv", index=False)
     record = {
