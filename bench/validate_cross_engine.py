@@ -82,7 +82,7 @@ def page_body(spec: Path, runs: dict[str, Path], report: dict) -> list[str]:
     lines += ["", "## Summary metrics", "",
               "| metric | unit | LIGGGHTS | YADE | YADE − LIGGGHTS | relative |", "| --- | --- | --- | --- | --- | --- |"]
     for key, rows in by_key.items():
-        description, _, unit, scale = METRICS.get(key, (key, "", "", 1.0))
+        description, unit, scale = METRICS.get(key, (key, "", 1.0))
         a, b = rows.get(ref), rows.get(other)
         if a is None or b is None:
             continue

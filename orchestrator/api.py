@@ -20,7 +20,7 @@ from orchestrator.engines import MappingError, SolverCommand, check_engine, engi
 from orchestrator.plan.prepare import prepare
 from orchestrator.core.errors import CttError, SpecError, WriteFailed, printable
 from orchestrator.plan.packing import PackingError
-from orchestrator.run.rundir import RunDir, run_dir_for
+from orchestrator.run.rundir import RunDir, now_iso, run_dir_for
 from orchestrator.run.lock import recover_interrupted, run_lock
 from orchestrator.run.process import check_stop, describe_failure, execute
 from orchestrator.plan.membrane import membrane_setup
@@ -95,7 +95,9 @@ def result_warnings(summary: dict) -> list[str]:
     points = summary.get("initial_fit_points")
     if isinstance(points, int) and points < INITIAL_FIT_POINTS:
         out.append(f"CTT_WARNING initial modulus: fitted on {points} rows only (at least {INITIAL_FIT_POINTS} wanted): "
-                   "the peak came within the first rows (a finer stages.shear.output_interval)")
+                   "q passed a quarter of its peak within them, and the first rows of shear come at most one per "
+                   "control interval (a lower stages.shear.inertia_number or a shorter boundary.control_time gives "
+                   "more)")
     invaded = summary.get("membrane_invaded_spheres_max", 0)
     if invaded:
         out.append(f"CTT_WARNING membrane: up to {invaded} free membrane spheres sank more than one grain diameter "
@@ -180,20 +182,22 @@ def _run_locked(run: RunDir, spec: Spec, rendered: Rendered, command: SolverComm
         run.reserve_space()
         run.write_inputs(rendered.files, spec_to_dict(spec))
         run.write_status(state="running", engine=spec.engine, solver_version=None, spec_hash=rendered.spec_hash,
-                         templates=rendered.templates, np=np, created=time.time(), ctt_pid=os.getpid())
+                         templates=rendered.templates, np=np, created=now_iso(), ctt_pid=os.getpid())
         poll, close = _progress_callback(run, spec.stages.shear.target_axial_strain, quiet)
         wall_start = time.perf_counter()
         solver_seconds = execute(run, command, timeout, on_poll=poll)
         close()
         stdout = run.stdout() or ""
+        # the version the solver printed as it started (asking it again would cost a second launch),
+        # recorded before the summary, whose conditions give it
+        adapter = engine_adapter(spec.engine)
+        version = adapter.version_from_output(stdout) or adapter.solver_version()
+        run.write_status(solver_version=version)
         try:
             _, summary = finish(run, stdout, figures)
         except CttError as exc:
             run.write_status(state="failed", reason=f"parsing failed: {exc}")
             raise
-        # the version the solver printed as it started (asking it again would cost a second launch)
-        adapter = engine_adapter(spec.engine)
-        version = adapter.version_from_output(stdout) or adapter.solver_version()
         warnings = [line.strip() for line in stdout.splitlines() if line.startswith(("CTT_WARNING", "WARNING"))]
         warnings += result_warnings(summary)
         run.write_status(state="finished", reason=None, solver_version=version, solver_seconds=solver_seconds,

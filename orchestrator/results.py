@@ -103,7 +103,48 @@ def summarize_run(run: RunDir, outputs: Outputs, stdout: Optional[str] = None) -
         from orchestrator.parse.bonds import bond_summary
 
         summary.update(bond_summary(outputs.bonds, outputs.bonds_installed))
-    return summary
+    return self_described(run, summary)
+
+
+#: summary.json's layout: flat metrics, then ``complete``, ``conditions`` and ``units``
+SUMMARY_SCHEMA = "ctt-summary-2"
+
+
+def self_described(run: RunDir, metrics: dict[str, Any]) -> dict[str, Any]:
+    """The metrics with what a reader needs to take them alone: ``complete`` (the shear stage
+    ran to its target strain), the test's ``conditions`` (σ3, engine and versions, grains,
+    initial porosity, inertia number and strain rate, target and reached strain) and the
+    ``units`` of every value (orchestrator.analysis.units)."""
+    from orchestrator.analysis.units import units_of
+
+    conditions = conditions_of(run, metrics)
+    return {"schema": SUMMARY_SCHEMA, **metrics, "complete": bool(metrics.get("reached_target_strain")),
+            "conditions": conditions, "units": units_of([*metrics, "complete", *conditions])}
+
+
+def conditions_of(run: RunDir, metrics: dict[str, Any]) -> dict[str, Any]:
+    """The conditions of the test in ``run`` (each None where the run directory cannot tell)."""
+    from orchestrator import __version__
+    from orchestrator.engines.contract import PLAN_JSON
+
+    out: dict[str, Any] = dict.fromkeys(("sigma3", "engine", "solver_version", "boundary", "n_grains",
+                                         "inertia_number", "strain_rate"))
+    out.update(ctt_version=__version__, porosity_initial=metrics.get("porosity_initial"),
+               target_axial_strain=metrics.get("target_axial_strain"), eps_a_reached=metrics.get("eps_a_reached"))
+    try:
+        spec = run.spec_data()
+        out.update(sigma3=float(spec["stages"]["isotropic"]["sigma3"]), engine=spec.get("engine"),
+                   boundary=spec["boundary"]["type"])
+    except (CttError, KeyError, TypeError, ValueError):
+        pass
+    try:
+        plan = json.loads((run.path / PLAN_JSON).read_text())
+        out.update(n_grains=int(plan["n_particles"]), inertia_number=plan.get("inertia_number"),
+                   strain_rate=plan.get("strain_rate"))
+    except (OSError, KeyError, TypeError, ValueError):
+        pass
+    out["solver_version"] = run.read_status().get("solver_version")
+    return out
 
 
 def generation_overlap(run: RunDir) -> dict[str, Any]:
@@ -171,30 +212,19 @@ def write_results(run: RunDir, outputs: Outputs, summary: dict[str, Any], figure
     if outputs.bonds is not None:
         files[BONDS_CSV] = outputs.bonds.to_csv(index=False)
     if figures:
-        drawn = plots.figure_files(outputs.table, plots.plot_title(run.path.name, plot_conditions(run, summary)))
+        drawn = plots.figure_files(outputs.table, plots.plot_title(run.path.name, plot_conditions(summary)))
         files[PLOT], files[PLOT_PDF] = drawn["png"], drawn["pdf"]
     for name, data in files.items():
         run.write_file(name, data)
     run.write_json(SUMMARY, summary)
 
 
-def plot_conditions(run: RunDir, summary: dict[str, Any]) -> dict[str, Any]:
-    """What the plot's title gives of the test: σ3, engine, grain count, initial porosity, inertia
-    number (each None when the run directory cannot tell)."""
-    from orchestrator.engines.contract import PLAN_JSON
-
-    out: dict[str, Any] = {"porosity": summary.get("porosity_initial")}
-    try:
-        spec = run.spec_data()
-        out.update(sigma3=float(spec["stages"]["isotropic"]["sigma3"]), engine=spec.get("engine"),
-                   inertia_number=spec["stages"]["shear"].get("inertia_number"))
-    except (CttError, KeyError, TypeError, ValueError):
-        pass
-    try:
-        out["grains"] = int(json.loads((run.path / PLAN_JSON).read_text())["n_particles"])
-    except (OSError, KeyError, TypeError, ValueError):
-        pass
-    return out
+def plot_conditions(summary: dict[str, Any]) -> dict[str, Any]:
+    """What the plot's title gives of the test (summary.json's conditions): σ3, engine, grain
+    count, initial porosity, inertia number (each None when the run directory cannot tell)."""
+    c = summary.get("conditions") or {}
+    return {"porosity": c.get("porosity_initial"), "sigma3": c.get("sigma3"), "engine": c.get("engine"),
+            "inertia_number": c.get("inertia_number"), "grains": c.get("n_grains")}
 
 
 def finish(run: RunDir, stdout: Optional[str] = None, figures: bool = True) -> tuple[pd.DataFrame, dict[str, Any]]:

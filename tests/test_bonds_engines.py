@@ -336,4 +336,5 @@ def test_liggghts_bonds_work_across_the_faces_of_a_periodic_cell(tmp_path):
     assert (apart > 0.5 * data["sample"]["width"]).any()
     s = json.loads((run.path / "summary.json").read_text())
     assert s["reached_target_strain"] and s["bonds_installed"] == bonds["count"] > 0
+    assert {k for k in s if k.startswith("bonds_")} <= set(s["units"])  # its keys have units
     assert s["bonds_intact"] + s["bonds_broken_tension"] == s["bonds_installed"] and s["bonds_broken_shear"] == 0

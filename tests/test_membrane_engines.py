@@ -122,7 +122,10 @@ def test_no_grain_leaves_the_membrane_and_no_bond_breaks(membrane_run):
     # nor does the membrane sink into the sample: no free sphere more than a grain diameter inside
     # (it does on this sample at sigma3 = 360 kPa in LIGGGHTS, beyond 10 % strain: docs/method.md)
     assert (table["invaded_spheres"] == 0).all()
-    assert json.loads((membrane_run.path / "summary.json").read_text())["membrane_invaded_spheres_max"] == 0
+    summary = json.loads((membrane_run.path / "summary.json").read_text())
+    assert summary["membrane_invaded_spheres_max"] == 0
+    assert summary["conditions"]["boundary"] == "membrane"
+    assert {k for k in summary if k.startswith("membrane_")} <= set(summary["units"])  # its keys have units
 
 
 @pytest.mark.solver

@@ -4,8 +4,9 @@ Compression positive. Definitions:
 - φ_peak = asin((σ1 - σ3)/(σ1 + σ3)) at peak q, with σ1 = σa, σ3 = σr.
 - E_initial: the initial tangent, the least-squares slope of q against εa over the first rows,
   up to q = ``INITIAL_Q_FRACTION`` of the peak (where the curve is still straight; the shear
-  stage writes its first rows densely for this, orchestrator.plan.timing.EARLY_ROWS), and at
-  least ``INITIAL_FIT_POINTS`` rows (a warning when fewer were written before the peak).
+  stage writes its first rows densely for this, orchestrator.plan.timing.EARLY_ROWS), at least
+  three rows; a warning when fewer than ``INITIAL_FIT_POINTS`` rows lie there. The fit is never
+  stretched past that fraction, where it would span the bend and give a secant below E50.
   Seed 003 Eq. 1: E = Δσa/Δεa (σ3 constant). The summary records the rows and the strain range.
 - E50: secant modulus q50/εa(q50) at half the peak deviator.
 - ν: seed 003 Eq. 2 as it should read, ν = -Δεr/Δεa = (1 - Δεv/Δεa)/2 over the same initial
@@ -49,13 +50,13 @@ def virgin_mask(eps_a: np.ndarray) -> np.ndarray:
 def _initial_window(shear: pd.DataFrame, i_peak: int) -> pd.DataFrame:
     """The rows of the initial-modulus fit: the contiguous first rows before q first exceeds
     INITIAL_Q_FRACTION of the peak (a curve that softens and hardens again must not add late
-    rows), extended to INITIAL_FIT_POINTS rows where fewer lie there (never past the peak)."""
+    rows), at least MIN_FIT_POINTS (never past the peak). It is not stretched to
+    INITIAL_FIT_POINTS rows past that fraction: a fit across the bend is a secant, below E50
+    (the run's status warns instead when it has fewer than INITIAL_FIT_POINTS rows)."""
     q_peak = shear["q"].iloc[i_peak]
     above = np.nonzero(shear["q"].to_numpy()[: i_peak + 1] > INITIAL_Q_FRACTION * q_peak)[0]
-    window = shear.iloc[: int(above[0]) if len(above) else i_peak + 1]
-    if len(window) < INITIAL_FIT_POINTS:
-        window = shear.iloc[: max(MIN_FIT_POINTS, min(INITIAL_FIT_POINTS, i_peak + 1))]
-    return window
+    end = int(above[0]) if len(above) else i_peak + 1
+    return shear.iloc[: max(end, min(MIN_FIT_POINTS, i_peak + 1))]
 
 
 def _slope(x: np.ndarray, y: np.ndarray) -> float:

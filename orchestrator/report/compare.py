@@ -33,6 +33,7 @@ import numpy as np
 import pandas as pd
 
 from orchestrator.analysis import curves as analysis
+from orchestrator.analysis.units import METRIC_UNITS
 from orchestrator.core.errors import ParseError, SpecError
 from orchestrator.core.jsondata import json_safe
 from orchestrator.analysis.measured import MeasuredData, read_measured
@@ -40,27 +41,27 @@ from orchestrator.run.rundir import RESULTS, SUMMARY, RunDir
 
 TEMPLATE = "report/compare.html.j2"
 
-# summary key -> (description, SI unit, display unit, display scale)
-METRICS: dict[str, tuple[str, str, str, float]] = {
-    "peak_q": ("peak deviator stress q_peak", "Pa", "kPa", 1e-3),
-    "eps_a_at_peak": ("axial strain at peak εa,peak", "-", "%", 100.0),
-    "stress_ratio_at_peak": ("stress ratio at peak σ1/σ3", "-", "-", 1.0),
-    "friction_angle_peak_deg": ("peak friction angle φ_peak", "deg", "°", 1.0),
-    "youngs_modulus_initial": ("initial Young's modulus E_i", "Pa", "MPa", 1e-6),
-    "youngs_modulus_e50": ("secant modulus E50", "Pa", "MPa", 1e-6),
-    "poisson_ratio_initial": ("initial Poisson's ratio ν", "-", "-", 1.0),
-    "max_contraction_eps_v": ("maximum contraction εv,max", "-", "%", 100.0),
-    "eps_a_at_max_contraction": ("εa at maximum contraction", "-", "%", 100.0),
-    "max_dilatancy_rate": ("maximum dilatancy rate −dεv/dεa", "-", "-", 1.0),
-    "max_dilatancy_angle_deg": ("maximum dilatancy angle ψ_max", "deg", "°", 1.0),
-    "q_final": ("final deviator stress q_end", "Pa", "kPa", 1e-3),
-    "eps_v_final": ("final volumetric strain εv,end", "-", "%", 100.0),
-    "eps_a_final": ("final axial strain εa,end", "-", "%", 100.0),
-    "porosity_initial": ("porosity at start of shear n0", "-", "-", 1.0),
-    "porosity_final": ("porosity at end of shear n_end", "-", "-", 1.0),
-    "sigma_r_mean": ("mean radial stress σr during shear", "Pa", "kPa", 1e-3),
-    "initial_fit_points": ("points in the initial-modulus fit", "count", "count", 1.0),
-    "initial_fit_eps_a_max": ("largest εa in the initial-modulus fit", "-", "%", 100.0),
+# summary key -> (description, display unit, display scale); the SI units: orchestrator.analysis.units
+METRICS: dict[str, tuple[str, str, float]] = {
+    "peak_q": ("peak deviator stress q_peak", "kPa", 1e-3),
+    "eps_a_at_peak": ("axial strain at peak εa,peak", "%", 100.0),
+    "stress_ratio_at_peak": ("stress ratio at peak σ1/σ3", "-", 1.0),
+    "friction_angle_peak_deg": ("peak friction angle φ_peak", "°", 1.0),
+    "youngs_modulus_initial": ("initial Young's modulus E_i", "MPa", 1e-6),
+    "youngs_modulus_e50": ("secant modulus E50", "MPa", 1e-6),
+    "poisson_ratio_initial": ("initial Poisson's ratio ν", "-", 1.0),
+    "max_contraction_eps_v": ("maximum contraction εv,max", "%", 100.0),
+    "eps_a_at_max_contraction": ("εa at maximum contraction", "%", 100.0),
+    "max_dilatancy_rate": ("maximum dilatancy rate −dεv/dεa", "-", 1.0),
+    "max_dilatancy_angle_deg": ("maximum dilatancy angle ψ_max", "°", 1.0),
+    "q_final": ("final deviator stress q_end", "kPa", 1e-3),
+    "eps_v_final": ("final volumetric strain εv,end", "%", 100.0),
+    "eps_a_final": ("final axial strain εa,end", "%", 100.0),
+    "porosity_initial": ("porosity at start of shear n0", "-", 1.0),
+    "porosity_final": ("porosity at end of shear n_end", "-", 1.0),
+    "sigma_r_mean": ("mean radial stress σr during shear", "kPa", 1e-3),
+    "initial_fit_points": ("points in the initial-modulus fit", "count", 1.0),
+    "initial_fit_eps_a_max": ("largest εa in the initial-modulus fit", "%", 100.0),
 }
 
 MISFIT_COLUMNS = [
@@ -189,7 +190,8 @@ def metric_rows(runs: Sequence[RunData]) -> list[dict[str, Any]]:
         for run in runs:
             value = _as_float(run.summary.get(key))
             rows.append({
-                "metric": key, "unit": METRICS.get(key, ("", ""))[1], "run": run.label, "engine": run.engine,
+                "metric": key, "unit": METRIC_UNITS.get(key, ""), "run": run.label,
+                "engine": run.engine,
                 "value": value, "reference_value": ref, "abs_diff": value - ref,
                 "rel_diff": relative_difference(value, ref),
             })
@@ -372,7 +374,7 @@ def _html_context(report: dict[str, Any], runs: Sequence[RunData]) -> dict[str, 
         by_key.setdefault(row["metric"], {})[row["run"]] = row
     metric_table = []
     for key, per_run in by_key.items():
-        description, _, shown_unit, scale = METRICS.get(key, (key, "", "", 1.0))
+        description, shown_unit, scale = METRICS.get(key, (key, "", 1.0))
         cells = [_fmt(per_run[r.label]["value"], scale) for r in runs]
         diffs = []
         for r in runs[1:]:

@@ -20,7 +20,7 @@ from typing import Callable, Iterator, Optional
 
 from orchestrator.core.errors import SolverFailed
 from orchestrator.engines.base import SolverCommand
-from orchestrator.run.rundir import RunDir
+from orchestrator.run.rundir import RunDir, now_iso
 from orchestrator.engines import contract
 
 _ERROR = re.compile(r"^ERROR.*$", re.MULTILINE)
@@ -200,7 +200,7 @@ def execute(run: RunDir, command: SolverCommand, timeout: float,
     if pending is not None:
         run.write_status(state="failed", reason=pending)
         raise Stopped(pending)
-    run.write_status(state="running", command=command.argv, started=time.time(), reason=None)
+    run.write_status(state="running", command=command.argv, started=now_iso(), reason=None)
     start = time.perf_counter()
     flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW | os.O_CLOEXEC
     with open(os.open(stdout_path, flags, 0o644), "w") as out, open(os.open(stderr_path, flags, 0o644), "w") as err:

@@ -54,7 +54,8 @@ RESERVE_BYTES = 256 * 1024  # room for the last status writes of a run on a full
 _TEXT_FLAGS = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_CLOEXEC", 0)
 
 
-def _now() -> str:
+def now_iso() -> str:
+    """The local time in ISO 8601 with its UTC offset (every time status.json records)."""
     return time.strftime("%Y-%m-%dT%H:%M:%S%z")
 
 
@@ -167,6 +168,11 @@ class RunDir:
         """summary.json, a mapping (ParseError naming the file otherwise; ``ctt summarize`` writes it)."""
         return self._read_mapping(SUMMARY)
 
+    def summary_metrics(self) -> dict[str, Any]:
+        """summary.json's flat values (metrics and flags), without its schema and its nested
+        ``conditions`` and ``units``."""
+        return {k: v for k, v in self.summary().items() if k != "schema" and not isinstance(v, dict)}
+
     def results(self, columns: Sequence[str] = ()) -> "pd.DataFrame":
         """results.csv, the canonical table; ParseError naming the file when it is missing,
         damaged, or lacks one of ``columns``."""
@@ -206,7 +212,7 @@ class RunDir:
     def write_status(self, **fields: Any) -> dict[str, Any]:
         """Merge ``fields`` into status.json, atomically. On a full disk the reserve is given back
         and the write tried once more (so that a run can still be recorded as failed)."""
-        status = json_safe({**self.read_status(), **fields, "updated": _now()})
+        status = json_safe({**self.read_status(), **fields, "updated": now_iso()})
         text = json_text(status)
         try:
             self.write_file(STATUS, text)

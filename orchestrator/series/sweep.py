@@ -278,7 +278,7 @@ def member_rows(series: Series, results: Sequence[dict[str, Any]]) -> pd.DataFra
         run_dir = result.get("run_dir")
         if result["state"] == "finished" and run_dir:
             run = RunDir(Path(run_dir))
-            row.update(run.summary())
+            row.update(run.summary_metrics())
             row["solver_seconds"] = run.read_status().get("solver_seconds")
         rows.append(row)
     return pd.DataFrame(rows)
