@@ -198,3 +198,38 @@ def test_run_rejects_bad_spec(name: str, tmp_path: Path) -> None:
     for line in info.value.lines:
         assert line in proc.stderr.splitlines(), f"run did not report {line!r}"
     assert not runs.exists() or not any(runs.iterdir()), f"run created {sorted(runs.rglob('*'))}"
+
+
+@pytest.mark.parametrize("section, typo, meant", [
+    ("contact", "fricton", "friction"),                       # a letter dropped
+    ("isotropic", "sigma_3", "sigma3"),                       # a separator added
+    ("shear", "target_strain", "target_axial_strain"),        # a word left out
+    ("shear", "Inertia-Number", "inertia_number"),            # case and separator
+])
+def test_an_unknown_key_gets_the_closest_allowed_one(section: str, typo: str, meant: str, tmp_path: Path) -> None:
+    import yaml
+
+    data = yaml.safe_load(SMOKE.read_text())
+    owner = data["contact"] if section == "contact" else data["stages"][section]
+    owner[typo] = owner.get(meant, 0.1)
+    owner.pop(meant, None)
+    path = tmp_path / "typo.yaml"
+    path.write_text(yaml.safe_dump(data))
+    with pytest.raises(SpecError) as info:
+        load_spec(path)
+    line = next(m for m in info.value.lines if "unknown key" in m)
+    assert f".{typo}: unknown key (did you mean {meant!r}?)" in line
+
+
+def test_an_unknown_key_far_from_every_allowed_one_gets_no_guess(tmp_path: Path) -> None:
+    import yaml
+
+    data = yaml.safe_load(SMOKE.read_text())
+    data["contact"]["zzqx"] = 1
+    path = tmp_path / "far.yaml"
+    path.write_text(yaml.safe_dump(data))
+    with pytest.raises(SpecError) as info:
+        load_spec(path)
+    assert any(m.endswith("allowed keys here: " + ", ".join(
+        ["law", "kn", "ks", "youngs_modulus", "poisson_ratio", "friction", "damping", "rolling_friction", "wall",
+         "bond"])) and "did you mean" not in m for m in info.value.lines)

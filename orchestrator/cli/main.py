@@ -75,6 +75,22 @@ def _validate_one(path: Path) -> str:
     return f"{path}: valid ({spec.name}, engine {spec.engine}, {rendered.plan.n_particles} grains)"
 
 
+def _cmd_schema(args: argparse.Namespace) -> int:
+    from orchestrator.spec.schema import render
+
+    sys.stdout.write(render())
+    return 0
+
+
+def _cmd_init(args: argparse.Namespace) -> int:
+    from orchestrator.spec.schema import write_starting_spec
+
+    out = Path(args.out) if args.out else Path(f"{args.name}.yaml")
+    write_starting_spec(out, args.name, args.engine, args.boundary)
+    print(f"wrote {out}: edit it, check it with `ctt validate {out}`, run it with `ctt run {out}`")
+    return 0
+
+
 def _cmd_render(args: argparse.Namespace) -> int:
     from orchestrator.api import render_spec
     from orchestrator.spec.loading import load_spec, spec_to_dict
@@ -282,6 +298,15 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("validate", help="check spec files (or every *.yaml of a folder) as ctt run would")
     p.add_argument("spec", nargs="+", help="spec files, or folders whose spec and series files are all checked")
     p.set_defaults(func=_cmd_validate)
+    p = sub.add_parser("init", help="write a new, valid spec with every key commented (from a shipped config)")
+    p.add_argument("name", help="the test's name (letters, digits, _ . -), also the file name NAME.yaml")
+    p.add_argument("--engine", choices=ENGINE_NAMES, default=None, help="the solver (default: the starter's)")
+    p.add_argument("--boundary", choices=["lame_wall", "membrane", "periodic"], default="lame_wall",
+                   help="the lateral boundary: Lamé wall (configs/demo.yaml), membrane or periodic cell")
+    p.add_argument("--out", default=None, help="the file to write (default NAME.yaml; never overwritten)")
+    p.set_defaults(func=_cmd_init)
+    p = sub.add_parser("schema", help="print the spec's JSON Schema (for editor completion and checks)")
+    p.set_defaults(func=_cmd_schema)
     p = sub.add_parser("render", help="write the solver inputs of a spec without running")
     p.add_argument("spec", help="the spec file (YAML)")
     p.add_argument("--out", required=True, type=T.writable_folder, help="the output folder (made if missing)")

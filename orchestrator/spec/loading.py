@@ -71,6 +71,18 @@ def _dotted(loc: tuple[Any, ...]) -> str:
     return out or "(top level)"
 
 
+def _did_you_mean(key: str, allowed: list[str]) -> str:
+    """' (did you mean 'x'?)' for the allowed key closest to a mistyped one, or ''."""
+    import difflib
+
+    close = difflib.get_close_matches(key, allowed, n=1, cutoff=0.6)
+    if not close:  # a case slip or a separator slip: sigma_3, Sigma3, target-axial-strain
+        normal = {k.replace("_", "").lower(): k for k in allowed}
+        found = normal.get(key.replace("_", "").replace("-", "").lower())
+        close = [found] if found else []
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
 def _format_error(source: str, err: dict[str, Any]) -> str:
     loc = tuple(p for p in err["loc"] if p not in ("lame_wall", "membrane"))
     msg: str = err["msg"]
@@ -81,7 +93,8 @@ def _format_error(source: str, err: dict[str, Any]) -> str:
     if err["type"] == "extra_forbidden":
         model = _model_at(err["loc"])
         allowed = ", ".join(model.model_fields) if model else "see the docs"
-        return printable(f"{source}: {_dotted(loc)}: unknown key; allowed keys here: {allowed}")
+        hint = _did_you_mean(str(loc[-1]) if loc else "", list(model.model_fields) if model else [])
+        return printable(f"{source}: {_dotted(loc)}: unknown key{hint}; allowed keys here: {allowed}")
     if err["type"] == "missing":
         return printable(f"{source}: {_dotted(loc)}: required key is missing")
     if err["type"] in ("union_tag_not_found", "union_tag_invalid"):
