@@ -129,6 +129,21 @@ def test_no_grain_leaves_the_membrane_and_no_bond_breaks(membrane_run):
 
 
 @pytest.mark.solver
+def test_the_membrane_spheres_are_their_own_vtk_set(membrane_run, tmp_path):
+    import meshio
+
+    from orchestrator.report.vtk import write_vtk
+
+    pvds = {p.name for p in write_vtk(membrane_run.path, tmp_path)}
+    assert pvds == {"grains.pvd", "membrane.pvd", "walls.pvd"}
+    nodes = len(json.loads((membrane_run.path / "membrane.json").read_text())["end"])  # one flag per sphere
+    grains = json.loads((membrane_run.path / "plan.json").read_text())["n_particles"]
+    spheres, sample = meshio.read(tmp_path / "membrane_0001.vtu"), meshio.read(tmp_path / "grains_0001.vtu")
+    assert len(spheres.points) == nodes and len(sample.points) == grains
+    # the membrane surrounds the grains: its spheres' radial distance beyond every grain centre's
+    assert np.hypot(*spheres.points[:, :2].T).mean() > np.hypot(*sample.points[:, :2].T).max() - 1e-3
+
+
 def test_membrane_bulges_and_transmits_the_cell_pressure(membrane_run):
     table = pd.read_csv(membrane_run.path / "results.csv")
     shear = table[table["stage"] == "shear"]

@@ -91,6 +91,15 @@ def _cmd_init(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_vtk(args: argparse.Namespace) -> int:
+    from orchestrator.report.vtk import write_vtk
+
+    for pvd in write_vtk(Path(args.run_dir), Path(args.out) if args.out else None):
+        print(f"wrote {pvd} ({len(pvd.read_text().splitlines()) - 5} snapshots)")
+    print("open the .pvd files in ParaView (grains: Point Gaussian, scale by radius) or OVITO")
+    return 0
+
+
 def _cmd_render(args: argparse.Namespace) -> int:
     from orchestrator.api import render_spec
     from orchestrator.spec.loading import load_spec, spec_to_dict
@@ -343,6 +352,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("summarize", help="(re)parse a run directory into results.csv, summary.json, plot.png")
     p.add_argument("run_dir", help="a run directory")
     p.set_defaults(func=_cmd_summarize)
+    p = sub.add_parser("vtk", help="write ParaView/OVITO files of a run: grains, membrane, walls per snapshot")
+    p.add_argument("run_dir", help="a run directory")
+    p.add_argument("--out", default=None, help="the output folder (default RUN_DIR/vtk)")
+    p.set_defaults(func=_cmd_vtk)
     p = sub.add_parser("packing", help="write a packing file of a run's grains (with the walls that held them)")
     p.add_argument("run_dir", help="a run directory (boundary lame_wall)")
     p.add_argument("--out", required=True, help="the CSV to write (x, y, z, diameter in m)")
