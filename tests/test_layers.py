@@ -1,7 +1,7 @@
 """The package's layers, as the folders show them: data flows one way, and only the engine
 adapters know which engine they are.
 
-spec → plan → engine (render) → run → parse → analyse → report → api → series → diagnose → cli.
+spec → plan → engine (render) → run → parse → analyse → report → api → series → diagnose → cli, notebook.
 A module may import from its own layer and the layers below it, never from a layer above.
 """
 
@@ -26,7 +26,7 @@ LAYERS = [
     ("api", "results", "templates"),
     ("series",),
     ("diagnose",),
-    ("cli",),
+    ("cli", "notebook"),
 ]
 RANK = {name: rank for rank, names in enumerate(LAYERS) for name in names}
 ENGINES = ("liggghts", "yade")

@@ -155,7 +155,7 @@ def figure_files(table: pd.DataFrame, title: str) -> dict[str, bytes]:
     import io
 
     plt = pyplot()
-    fig = _test_figure(plt, table, title)
+    fig = lab_figure(table, title)
     out = {}
     for kind in ("png", "pdf"):
         buffer = io.BytesIO()
@@ -168,8 +168,10 @@ def figure_files(table: pd.DataFrame, title: str) -> dict[str, bytes]:
     return out
 
 
-def _test_figure(plt: Any, table: pd.DataFrame, title: str) -> Any:
-    fig, axes = plt.subplots(2, 2, figsize=(10, 7.5))
+def lab_figure(table: pd.DataFrame, title: str) -> Any:
+    """The test's four panels as a lab report shows them (a matplotlib Figure): q–εa with the
+    peak marked, εv–εa, σ1/σ3–εa and the p–q path, under ``title``."""
+    fig, axes = pyplot().subplots(2, 2, figsize=(10, 7.5))
     plot_stress_strain(table, axes[0, 0], mark_peak=True)
     plot_volumetric(table, axes[1, 0])
     plot_stress_ratio(table, axes[0, 1])
