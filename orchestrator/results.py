@@ -25,8 +25,8 @@ from orchestrator.engines.contract import DONE
 from orchestrator.parse.outputs import run_engine
 from orchestrator.parse.table import parse_run
 from orchestrator.report import plots
-from orchestrator.run.rundir import (BONDS_CSV, MEMBRANE_CSV, MEMBRANE_PROFILE_CSV, PLOT, PLOT_PDF, RESULTS, SPEC,
-                                     SUMMARY, RunDir)
+from orchestrator.run.rundir import (BONDS_CSV, MEMBRANE_CSV, MEMBRANE_PROFILE_CSV, PLOT, PLOT_PDF, RESULTS,
+                                     RESULTS_PARQUET, SPEC, SUMMARY, RunDir)
 
 #: what a damaged or foreign directory makes the parser or the analysis raise
 _DAMAGED = (OSError, ValueError, KeyError, TypeError, IndexError)
@@ -205,6 +205,9 @@ def write_results(run: RunDir, outputs: Outputs, summary: dict[str, Any], figure
     False) and summary.json (in this order, each atomically; summary.json last, so that it is there
     only with the files it summarizes)."""
     files: dict[str, str | bytes] = {RESULTS: outputs.table.to_csv(index=False)}
+    parquet = parquet_bytes(outputs.table)
+    if parquet is not None:
+        files[RESULTS_PARQUET] = parquet
     if outputs.membrane is not None:
         files[MEMBRANE_CSV] = outputs.membrane.to_csv(index=False)
     if outputs.membrane_profile is not None:
@@ -217,6 +220,18 @@ def write_results(run: RunDir, outputs: Outputs, summary: dict[str, Any], figure
     for name, data in files.items():
         run.write_file(name, data)
     run.write_json(SUMMARY, summary)
+
+
+def parquet_bytes(table: pd.DataFrame) -> Optional[bytes]:
+    """The table as Parquet, or None without pyarrow (CSV is always written)."""
+    import importlib.util
+    import io
+
+    if importlib.util.find_spec("pyarrow") is None:
+        return None
+    buffer = io.BytesIO()
+    table.to_parquet(buffer, index=False, engine="pyarrow")
+    return buffer.getvalue()
 
 
 def plot_conditions(summary: dict[str, Any]) -> dict[str, Any]:

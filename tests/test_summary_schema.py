@@ -68,3 +68,30 @@ def test_the_initial_tangent_is_at_least_the_secant_e50(engine_run):
     fitted = shear[shear["eps_a"] <= summary["initial_fit_eps_a_max"] + 1e-12]
     assert len(fitted) == summary["initial_fit_points"]
     assert fitted["q"].max() <= 0.25 * summary["peak_q"] or len(fitted) == 3
+
+
+@pytest.mark.solver
+def test_results_parquet_is_the_csv_table(engine_run):
+    """results.parquet (pyarrow, installed with the test tools) holds results.csv's table, typed."""
+    import pandas as pd
+
+    parquet = pd.read_parquet(engine_run.path / "results.parquet")
+    csv = pd.read_csv(engine_run.path / "results.csv")
+    assert list(parquet.columns) == list(csv.columns) and len(parquet) == len(csv)
+    assert parquet["step"].dtype.kind == "i" and parquet["stage"].iloc[-1] == "shear"
+    numeric = csv.select_dtypes("number").columns
+    assert parquet[numeric].to_numpy() == pytest.approx(csv[numeric].to_numpy(), rel=1e-12, nan_ok=True)
+
+
+def test_no_parquet_without_pyarrow(monkeypatch):
+    import importlib.util
+
+    import pandas as pd
+
+    from orchestrator.results import parquet_bytes
+
+    table = pd.DataFrame({"step": [0, 10], "q": [0.0, 1.5e3]})
+    assert parquet_bytes(table)[:4] == b"PAR1"
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "pyarrow" else real(name, *a))
+    assert parquet_bytes(table) is None

@@ -41,6 +41,8 @@ SPEC = "spec.yaml"
 STATUS = "status.json"
 #: the canonical table (orchestrator.parse.table), the summary of it, and its figure
 RESULTS = "results.csv"
+#: results.csv's table in Apache Parquet (typed columns, compressed), written when pyarrow is installed
+RESULTS_PARQUET = "results.parquet"
 SUMMARY = "summary.json"
 PLOT = "plot.png"
 PLOT_PDF = "plot.pdf"
