@@ -24,6 +24,7 @@ from orchestrator.run.rundir import RunDir, now_iso, run_dir_for
 from orchestrator.run.lock import recover_interrupted, run_lock
 from orchestrator.run.process import check_stop, describe_failure, execute
 from orchestrator.plan.membrane import membrane_setup
+from orchestrator.parse.stall import describe as describe_stall, last_state
 from orchestrator.results import finish
 from orchestrator.spec.model import Spec
 from orchestrator.core.templating import template_source
@@ -208,6 +209,8 @@ def _run_locked(run: RunDir, spec: Spec, rendered: Rendered, command: SolverComm
         if run.state() == "running":  # the solver's own failures are recorded by execute
             with contextlib.suppress(OSError):
                 run.write_status(state="failed", reason=describe_failure(exc))
+        with contextlib.suppress(OSError):  # where it stood: stage, stresses, stop test (parse.stall)
+            run.write_status(last_state=describe_stall(last_state(run.path)) or None)
         raise
     finally:
         run.release_reserve()

@@ -428,6 +428,18 @@ def _add_diagnose_parsers(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=_cmd_diagnose)
 
 
+def _print_last_state(run_dir: Path | None) -> None:
+    """A failed run's last table row, as its status records it (orchestrator.parse.stall)."""
+    from orchestrator.run.rundir import RunDir
+
+    if run_dir is None:
+        return
+    with contextlib.suppress(Exception):
+        state = RunDir(Path(run_dir)).read_status().get("last_state")
+        if state:
+            print(printable(f"ctt: {state}"), file=sys.stderr)
+
+
 def main(argv: list[str] | None = None) -> int:
     try:
         args = build_parser().parse_args(argv)
@@ -442,6 +454,7 @@ def main(argv: list[str] | None = None) -> int:
         return exc.exit_code
     except CttError as exc:
         print(printable(f"ctt: error: {exc}"), file=sys.stderr)
+        _print_last_state(getattr(exc, "run_dir", None))
         return exc.exit_code
     except OSError as exc:  # a write outside a run (a report, a series record): one line, no traceback
         print(printable(f"ctt: error: {describe_failure(exc)}"), file=sys.stderr)

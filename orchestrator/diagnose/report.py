@@ -254,4 +254,15 @@ def cli_lines(record: dict[str, Any]) -> list[str]:
     r = record["runs"]
     lines.append(f"solver runs: {r['started']} started, {r['reused']} reused from the cache, {r['failed']} failed; "
                  f"wall time {r['wall_seconds']:.0f} s")
+    lines += [f"  failed: {line}" for line in failure_lines(r.get("failures") or [])]
     return lines
+
+
+def failure_lines(failures: list[dict]) -> list[str]:
+    """One line per failed run: its name, parameters, test and seed, why, and where it stood."""
+    out = []
+    for f in failures:
+        theta = ", ".join(f"{k} {v:.4g}" for k, v in f.get("theta", {}).items()) or "the base"
+        line = f"{f['name']} ({theta}; {f.get('test')}, seed {f.get('seed')}): {f.get('reason')}"
+        out.append(line + (f"; {f['last_state']}" if f.get("last_state") else ""))
+    return out

@@ -84,10 +84,25 @@ class RunStats:
     failed: int = 0
     batches: int = 0
     wall_seconds: float = 0.0
+    #: each failed run: its name, point θ, test and packing seed, why it failed and where it stood
+    failures: list[dict] = field(default_factory=list)
 
 
 #: the columns of results.csv a curve is read from
 CURVE_COLUMNS = ("stage", "eps_a", "q", "eps_v")
+
+
+def failure_record(name: str, member: dict, where: dict) -> dict:
+    """A failed run as the report names it: why (the series member's reason), where it stood
+    (its status' last_state, orchestrator.parse.stall) and its parameters."""
+    last = None
+    if member.get("run_dir"):
+        try:
+            last = RunDir(Path(member["run_dir"])).read_status().get("last_state")
+        except CttError:
+            last = None
+    return {"name": name, "run_dir": member.get("run_dir"), "reason": member.get("reason") or member.get("state"),
+            "last_state": last, **where}
 
 
 def read_curve(run_dir: Path) -> Curve:
@@ -173,12 +188,14 @@ class Evaluator:
         tests = list(tests) if tests is not None else self.tests
         plan: list[list[list[Spec]]] = [[[self.spec(t, c, k) for k in seeds] for c in tests] for t in thetas]
         todo: dict[str, Spec] = {}
-        for per_point in plan:
-            for per_block in per_point:
-                for spec in per_block:
+        where: dict[str, dict] = {}  # spec hash -> the point, test and seed it runs
+        for theta, per_point in zip(thetas, plan):
+            for test, per_block in zip(tests, per_point):
+                for seed, spec in zip(seeds, per_block):
                     h = spec_hash(spec)
                     if h not in self._done and h not in todo:
                         todo[h] = spec
+                        where[h] = {"theta": dict(theta), "test": Condition.of(test).describe(), "seed": seed}
         if todo:
             series = Series(f"{self.prefix}-{label}", "ctt diagnose", {}, "product")
             for i, spec in enumerate(todo.values()):
@@ -196,6 +213,7 @@ class Evaluator:
                 self._done[h] = member["run_dir"] if ok else None
                 if not ok:
                     self.stats.failed += 1
+                    self.stats.failures.append(failure_record(todo[h].name, member, where[h]))
             self.stats.batches += 1
         predictions = []
         for theta, per_point in zip(thetas, plan):

@@ -123,7 +123,8 @@ def run_record(inputs: Inputs, evaluator: Evaluator, baseline: Baseline, decisio
     options, stats = inputs.options, evaluator.stats
     k_model = decisions.evidence.k
     runs: dict[str, Any] = {
-        "started": stats.started, "reused": stats.reused, "failed": stats.failed, "batches": stats.batches,
+        "started": stats.started, "reused": stats.reused, "failed": stats.failed, "failures": stats.failures,
+        "batches": stats.batches,
         "solver_wall_seconds": stats.wall_seconds, "wall_seconds": wall_seconds, "seeds": evaluator.seeds,
         "confirm_seeds": [inputs.base.seed + options.seeds + i for i in range(k_model - options.seeds)],
         "gap_seeds": gaps.k, "sigma3": evaluator.sigma3, "workers": options.workers,
