@@ -131,6 +131,14 @@ def test_shear_rows_are_dense_first_then_every_output_interval():
                                                                                                1750, 2000]
 
 
+def test_a_control_interval_splits_into_the_dense_rows_runs():
+    assert schedule.interval_pieces(50, 5) == [5] * 10
+    assert schedule.interval_pieces(50, 50) == [50] and schedule.interval_pieces(50, 150) == [50]
+    # the rows inside the interval fall on the row grid that LIGGGHTS' fix print keeps
+    ends = list(itertools.accumulate(schedule.interval_pieces(50, 10), initial=1000))[1:]
+    assert ends == [1010, 1020, 1030, 1040, 1050] and all(schedule.row_due(k, 1000, 250, 10, 2, 50) for k in ends)
+
+
 def test_generation_settled_needs_both_stillness_and_small_overlaps():
     calls = []
 

@@ -162,3 +162,36 @@ def test_dilatancy_definition():
     t = build(virgin_segments())
     assert dilatancy_rate(t, 0.0, 0.004) == pytest.approx(-(1 - 2 * NU0), rel=1e-9)
     assert dilatancy_rate(t, 0.012, 0.08) == pytest.approx(D_PEAK, rel=1e-9)
+
+
+def test_initial_tangent_skips_the_start_up_transient_and_stays_above_e50():
+    """Dense first rows: a platen start that jumps q and pauses (the first 5 rows soft), then the
+    straight elastic part, then the bend: E_i is the straight part's slope (8 rows), ≥ E50."""
+    start = [(1, 40e6, NU0), (5, 1e6, NU0)]  # q jumps 8 kPa in one row, then pauses for four
+    t = build(start + [(25, E0, NU0), (50, E1, NU1), (150, EC, NUC)])
+    summary = analysis.summarize(t)
+    assert summary["youngs_modulus_initial"] == pytest.approx(E0, rel=1e-9)
+    assert summary["initial_fit_points"] == analysis.INITIAL_FIT_POINTS
+    assert summary["initial_fit_eps_a_min"] >= 5 * H  # after the pause
+    assert summary["youngs_modulus_initial"] >= summary["youngs_modulus_e50"]
+
+
+@pytest.mark.parametrize("strain50", [2e-4, 5e-3, 1e-2])
+def test_initial_tangent_of_a_hyperbola_is_above_e50(strain50):
+    """q = εa/(a + b εa) (Kondner's hyperbola, initial tangent 1/a): with eight rows below a
+    quarter of the peak, the steepest 8-row slope is within 15 % of 1/a (the rows span a bend)
+    and above E50; a curve sampled too coarsely for eight rows there is the warned case."""
+    eps = np.linspace(0.0, 0.15, 751)
+    a, b = strain50 / 1e5, 1 / 2e5  # E_i = 1e5/strain50 Pa, q_ult = 200 kPa
+    q = eps / (a + b * eps)
+    shear = pd.DataFrame({"eps_a": eps, "eps_r": -0.3 * eps, "eps_v": 0.4 * eps, "sigma_r": SIGMA3, "q": q,
+                          "stage": "shear"})
+    iso = pd.DataFrame({"eps_a": [0.0], "eps_r": [0.0], "eps_v": [0.0], "sigma_r": [SIGMA3], "q": [0.0],
+                        "stage": "isotropic"})
+    summary = analysis.summarize(canonical_from(iso, shear, step_every=10))
+    if strain50 < 1e-3:
+        assert summary["initial_fit_points"] < analysis.INITIAL_FIT_POINTS  # too coarse: warned
+        return
+    assert summary["initial_fit_points"] == analysis.INITIAL_FIT_POINTS
+    assert summary["youngs_modulus_initial"] >= summary["youngs_modulus_e50"]
+    assert summary["youngs_modulus_initial"] == pytest.approx(1 / a, rel=0.15)

@@ -2,11 +2,12 @@
 
 Compression positive. Definitions:
 - φ_peak = asin((σ1 - σ3)/(σ1 + σ3)) at peak q, with σ1 = σa, σ3 = σr.
-- E_initial: the initial tangent, the least-squares slope of q against εa over the first rows,
-  up to q = ``INITIAL_Q_FRACTION`` of the peak (where the curve is still straight; the shear
-  stage writes its first rows densely for this, orchestrator.plan.timing.EARLY_ROWS), at least
-  three rows; a warning when fewer than ``INITIAL_FIT_POINTS`` rows lie there. The fit is never
-  stretched past that fraction, where it would span the bend and give a secant below E50.
+- E_initial: the initial tangent, the steepest least-squares slope of q against εa over
+  ``INITIAL_FIT_POINTS`` consecutive rows among the first ones, up to q = ``INITIAL_Q_FRACTION``
+  of the peak (the straight part after the platens' start-up transient; the shear stage writes
+  its first rows densely for this, orchestrator.plan.timing.EARLY_ROWS); all of them, at least
+  three, where fewer lie there (a warning). Never stretched past that fraction, where the fit
+  would span the bend and give a secant below E50.
   Seed 003 Eq. 1: E = Δσa/Δεa (σ3 constant). The summary records the rows and the strain range.
 - E50: secant modulus q50/εa(q50) at half the peak deviator.
 - ν: seed 003 Eq. 2 as it should read, ν = -Δεr/Δεa = (1 - Δεv/Δεa)/2 over the same initial
@@ -48,15 +49,25 @@ def virgin_mask(eps_a: np.ndarray) -> np.ndarray:
 
 
 def _initial_window(shear: pd.DataFrame, i_peak: int) -> pd.DataFrame:
-    """The rows of the initial-modulus fit: the contiguous first rows before q first exceeds
-    INITIAL_Q_FRACTION of the peak (a curve that softens and hardens again must not add late
-    rows), at least MIN_FIT_POINTS (never past the peak). It is not stretched to
-    INITIAL_FIT_POINTS rows past that fraction: a fit across the bend is a secant, below E50
-    (the run's status warns instead when it has fewer than INITIAL_FIT_POINTS rows)."""
-    q_peak = shear["q"].iloc[i_peak]
-    above = np.nonzero(shear["q"].to_numpy()[: i_peak + 1] > INITIAL_Q_FRACTION * q_peak)[0]
-    end = int(above[0]) if len(above) else i_peak + 1
-    return shear.iloc[: max(end, min(MIN_FIT_POINTS, i_peak + 1))]
+    """The rows of the initial-modulus fit: of the first rows, up to where q first exceeds
+    INITIAL_Q_FRACTION of the peak (never past the peak), the INITIAL_FIT_POINTS consecutive ones
+    with the steepest least-squares slope of q on εa: the straight loading part, after the
+    start-up transient of the platens (dense first rows show q jump and pause in the first
+    steps) and before the bend. Fewer rows there: all of them, at least MIN_FIT_POINTS (the run's
+    status warns). By the mean-value theorem the steepest tangent below q_peak/2 is at least the
+    secant E50, so E_i >= E50 on a curve that hardens up to its peak."""
+    q = shear["q"].to_numpy()
+    q_peak = q[i_peak]
+    above = np.nonzero(q[: i_peak + 1] > INITIAL_Q_FRACTION * q_peak)[0]
+    end = int(above[0]) + 1 if len(above) else i_peak + 1  # the first row past the fraction closes the range
+    end = max(end, min(MIN_FIT_POINTS, i_peak + 1))
+    if end <= INITIAL_FIT_POINTS:
+        return shear.iloc[:end]
+    eps = shear["eps_a"].to_numpy()
+    slopes = [_slope(eps[i:i + INITIAL_FIT_POINTS], q[i:i + INITIAL_FIT_POINTS])
+              for i in range(end - INITIAL_FIT_POINTS + 1)]
+    start = int(np.nanargmax(slopes)) if np.isfinite(slopes).any() else 0
+    return shear.iloc[start:start + INITIAL_FIT_POINTS]
 
 
 def _slope(x: np.ndarray, y: np.ndarray) -> float:
@@ -130,6 +141,7 @@ def summarize(table: pd.DataFrame) -> dict[str, Any]:
         "porosity_final": float(every["porosity"].iloc[-1]),
         "sigma_r_mean": float(every["sigma_r"].mean()),
         "initial_fit_points": int(len(window)),
+        "initial_fit_eps_a_min": float(window["eps_a"].min()),
         "initial_fit_eps_a_max": float(window["eps_a"].max()),
     }
 

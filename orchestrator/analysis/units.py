@@ -13,7 +13,7 @@ METRIC_UNITS: dict[str, str] = {
     "max_contraction_eps_v": "1", "eps_a_at_max_contraction": "1", "max_dilatancy_rate": "1",
     "max_dilatancy_angle_deg": "deg", "q_final": "Pa", "eps_v_final": "1", "eps_a_final": "1",
     "porosity_initial": "1", "porosity_final": "1", "sigma_r_mean": "Pa", "initial_fit_points": "1",
-    "initial_fit_eps_a_max": "1",
+    "initial_fit_eps_a_min": "1", "initial_fit_eps_a_max": "1",
     "ur_youngs_modulus_secant": "Pa", "ur_poisson_ratio_secant": "1", "ur_youngs_modulus_combined": "Pa",
     "ur_poisson_ratio_combined": "1", "ur_eps_a_top": "1", "ur_eps_a_bottom": "1", "ur_closed": "bool",
     "generation_max_overlap": "1", "generation_mean_overlap": "1", "generation_stress_ratio": "1",
