@@ -131,6 +131,15 @@ def test_shear_rows_are_dense_first_then_every_output_interval():
                                                                                                1750, 2000]
 
 
+def test_isotropic_stage_waits_until_the_sample_no_longer_creeps():
+    at_target = (1.0e5, 1.0e5, 1.0e5, 1.0e5, 0.02, 0.001, 0.02)
+    assert stop.isotropic_done(*at_target)  # no creep test asked
+    assert stop.isotropic_done(*at_target, height_change=-0.9e-7, creep_limit=1.0e-7)
+    assert not stop.isotropic_done(*at_target, height_change=-1.1e-7, creep_limit=1.0e-7)  # still compacting
+    assert not stop.isotropic_done(*at_target, height_change=float("-inf"), creep_limit=1.0e-7)  # first interval
+    assert not stop.isotropic_done(1.0e5, 1.0e5, 0.9e5, 1.0e5, 0.02, 0.001, 0.02, 0.0, 1.0e-7)
+
+
 def test_a_control_interval_splits_into_the_dense_rows_runs():
     assert schedule.interval_pieces(50, 5) == [5] * 10
     assert schedule.interval_pieces(50, 50) == [50] and schedule.interval_pieces(50, 150) == [50]
