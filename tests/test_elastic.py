@@ -195,3 +195,12 @@ def test_initial_tangent_of_a_hyperbola_is_above_e50(strain50):
     assert summary["initial_fit_points"] == analysis.INITIAL_FIT_POINTS
     assert summary["youngs_modulus_initial"] >= summary["youngs_modulus_e50"]
     assert summary["youngs_modulus_initial"] == pytest.approx(1 / a, rel=0.15)
+
+
+def test_window_slopes_are_the_least_squares_slopes():
+    rng = np.random.default_rng(3)
+    x = np.cumsum(rng.uniform(1e-5, 3e-5, 60))
+    y = 4e7 * x - 2e9 * x**2 + rng.normal(0, 50, 60)
+    expected = [np.polyfit(x[i:i + 8], y[i:i + 8], 1)[0] for i in range(53)]
+    assert analysis.window_slopes(x, y, 8) == pytest.approx(expected, rel=1e-9)
+    assert np.isnan(analysis.window_slopes(np.ones(9), np.arange(9.0), 8)).all()  # x does not vary

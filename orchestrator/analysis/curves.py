@@ -63,11 +63,26 @@ def _initial_window(shear: pd.DataFrame, i_peak: int) -> pd.DataFrame:
     end = max(end, min(MIN_FIT_POINTS, i_peak + 1))
     if end <= INITIAL_FIT_POINTS:
         return shear.iloc[:end]
-    eps = shear["eps_a"].to_numpy()
-    slopes = [_slope(eps[i:i + INITIAL_FIT_POINTS], q[i:i + INITIAL_FIT_POINTS])
-              for i in range(end - INITIAL_FIT_POINTS + 1)]
+    slopes = window_slopes(shear["eps_a"].to_numpy()[:end], q[:end], INITIAL_FIT_POINTS)
     start = int(np.nanargmax(slopes)) if np.isfinite(slopes).any() else 0
     return shear.iloc[start:start + INITIAL_FIT_POINTS]
+
+
+def window_slopes(x: np.ndarray, y: np.ndarray, n: int) -> np.ndarray:
+    """The least-squares slope of y on x over every window of ``n`` consecutive points (NaN
+    where x does not vary), from running sums: one pass, however many windows."""
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    x0 = x - x.mean()  # centred: the sums' cancellation stays small
+
+    def sums(v: np.ndarray) -> np.ndarray:
+        c = np.concatenate(([0.0], np.cumsum(v)))
+        return c[n:] - c[:-n]
+
+    sx, sy, sxx, sxy = sums(x0), sums(y), sums(x0 * x0), sums(x0 * y)
+    denominator = n * sxx - sx * sx
+    with np.errstate(invalid="ignore", divide="ignore"):
+        out = (n * sxy - sx * sy) / denominator
+    return np.where(denominator > 1e-12 * n * np.maximum(sxx, 1e-300), out, np.nan)
 
 
 def _slope(x: np.ndarray, y: np.ndarray) -> float:
