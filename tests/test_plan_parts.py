@@ -130,3 +130,11 @@ def test_make_plan_composes_the_parts():
     assert plan.timestep == time_step(spec, law.critical_timestep)[0]
     assert plan.neighbor_bin == g.d_max + plan.skin and plan.n_types == plan.wall_type == g.wall_type
     assert make_plan(spec, [(2e-3, 10)]).n_particles == 10
+
+
+def test_early_row_steps_is_the_largest_divisor_of_the_interval_within_the_wanted_steps():
+    from orchestrator.plan.timing import early_row_steps
+
+    assert early_row_steps(7.3, 50) == 5 and early_row_steps(10.0, 50) == 10 and early_row_steps(0.3, 50) == 1
+    assert early_row_steps(120.0, 50) == 150  # longer than an interval: whole intervals
+    assert early_row_steps(3.0e9, 5 * 10**11) == 2.5 * 10**9  # a huge interval (a hostile spec) stays fast

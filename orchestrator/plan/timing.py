@@ -115,7 +115,8 @@ def early_row_steps(wanted: float, control: int) -> int:
     interval), at least one step."""
     if wanted >= control:
         return max(1, math.ceil(wanted / control)) * control
-    return max(d for d in range(1, control + 1) if control % d == 0 and d <= max(1.0, wanted))
+    divisors = {k for i in range(1, math.isqrt(control) + 1) if control % i == 0 for k in (i, control // i)}
+    return max(d for d in divisors if d <= max(1.0, wanted))
 
 
 def schedule(spec: Spec, grains: Grains, geo: Geometry, strain_rate: float, dt: float, control: int,
