@@ -140,14 +140,6 @@ def test_isotropic_stage_waits_until_the_sample_no_longer_creeps():
     assert not stop.isotropic_done(1.0e5, 1.0e5, 0.9e5, 1.0e5, 0.02, 0.001, 0.02, 0.0, 1.0e-7)
 
 
-def test_a_control_interval_splits_into_the_dense_rows_runs():
-    assert schedule.interval_pieces(50, 5) == [5] * 10
-    assert schedule.interval_pieces(50, 50) == [50] and schedule.interval_pieces(50, 150) == [50]
-    # the rows inside the interval fall on the row grid that LIGGGHTS' fix print keeps
-    ends = list(itertools.accumulate(schedule.interval_pieces(50, 10), initial=1000))[1:]
-    assert ends == [1010, 1020, 1030, 1040, 1050] and all(schedule.row_due(k, 1000, 250, 10, 2, 50) for k in ends)
-
-
 def test_generation_settled_needs_both_stillness_and_small_overlaps():
     calls = []
 

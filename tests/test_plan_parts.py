@@ -56,17 +56,12 @@ def test_time_rates_and_schedule():
     assert sum(p["chunks"] for p in stages.shear_phases) == stages.shear_chunks
     assert stages.shear_steps == stages.shear_chunks * ctl.control_interval
     assert stages.output_steps % ctl.control_interval == 0 and stages.snapshot_steps % stages.output_steps == 0
-    # the dense first rows: 20 over the first 0.1 %, within a control interval where they are
-    # closer than that (a divisor of it: both engines' rows stay on one grid), within phase 1
+    # the dense first rows: 20 over the first 0.1 % (at most one per control interval), within phase 1
     per_row = EARLY_STRAIN / EARLY_ROWS / (rate * dt)
-    every = stages.early_output_steps
-    if per_row >= ctl.control_interval:
-        assert every == math.ceil(per_row / ctl.control_interval) * ctl.control_interval
-    else:
-        assert ctl.control_interval % every == 0 and every <= per_row
-        assert not any(ctl.control_interval % d == 0 for d in range(every + 1, int(per_row) + 1))  # the largest
+    assert stages.early_output_steps % ctl.control_interval == 0
+    assert stages.early_output_steps == max(ctl.control_interval, math.ceil(per_row / ctl.control_interval)
+                                            * ctl.control_interval)
     assert 0 < stages.early_chunks <= stages.shear_phases[0]["chunks"]
-    assert stages.early_chunks * ctl.control_interval >= EARLY_ROWS * every  # all twenty rows
     # growth at its own rate, whatever the shear rate: 5e-4 ln r per critical step
     assert stages.growth_rate == pytest.approx(GROWTH_PER_CRITICAL_STEP / law.critical_timestep)
     faster = _with({"stages": {"shear": {"inertia_number": 1e-2}}})
@@ -132,9 +127,7 @@ def test_make_plan_composes_the_parts():
     assert make_plan(spec, [(2e-3, 10)]).n_particles == 10
 
 
-def test_early_row_steps_is_the_largest_divisor_of_the_interval_within_the_wanted_steps():
+def test_early_rows_are_whole_control_intervals():
     from orchestrator.plan.timing import early_row_steps
 
-    assert early_row_steps(7.3, 50) == 5 and early_row_steps(10.0, 50) == 10 and early_row_steps(0.3, 50) == 1
-    assert early_row_steps(120.0, 50) == 150  # longer than an interval: whole intervals
-    assert early_row_steps(3.0e9, 5 * 10**11) == 2.5 * 10**9  # a huge interval (a hostile spec) stays fast
+    assert early_row_steps(7.3, 50) == 50 and early_row_steps(120.0, 50) == 150 and early_row_steps(0.0, 50) == 50

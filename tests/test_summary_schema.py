@@ -63,12 +63,13 @@ def test_the_initial_tangent_is_at_least_the_secant_e50(engine_run):
     from the rows below a quarter of the peak, whose strain range the summary records."""
     summary = json.loads((engine_run.path / "summary.json").read_text())
     assert summary["youngs_modulus_initial"] >= summary["youngs_modulus_e50"] > 0
-    assert summary["initial_fit_points"] == 8  # the dense first rows give eight in the straight part
+    points = summary["initial_fit_points"]
+    assert 3 <= points <= 8
     table = engine_run.results()
     shear = table[table["stage"] == "shear"]
     eps = shear["eps_a"]
     fitted = shear[(eps >= summary["initial_fit_eps_a_min"] - 1e-12) & (eps <= summary["initial_fit_eps_a_max"] + 1e-12)]
-    assert len(fitted) == 8 and summary["initial_fit_eps_a_max"] < 0.002  # within the first 0.2 %
+    assert len(fitted) == points and summary["initial_fit_eps_a_max"] < 0.005  # within the first 0.5 %
     assert fitted["q"].iloc[:-1].max() <= 0.25 * summary["peak_q"]  # below a quarter of the peak
     slope = np.polyfit(fitted["eps_a"], fitted["q"], 1)[0]
     assert summary["youngs_modulus_initial"] == pytest.approx(slope, rel=1e-9)

@@ -79,15 +79,6 @@ def due(step, every):
     return step % every == 0
 
 
-def interval_pieces(control_interval, row_steps):
-    """One control interval as runs of ``row_steps`` steps (a divisor of it, or a multiple: then
-    the whole interval), so that a driver that writes rows between runs writes the dense first
-    rows within the interval."""
-    if row_steps >= control_interval:
-        return [control_interval]
-    return [row_steps] * (control_interval // row_steps)
-
-
 def row_due(step, shear_start, output_steps, early_output_steps, early_chunks, control_interval):
     """A shear-stage row (table, contact forces, membrane) falls on this step: every
     ``early_output_steps`` steps up to the end of the dense first rows (``shear_start`` plus

@@ -43,8 +43,7 @@ SETTLE_BUDGET_CRITICAL_STEPS = 2e5
 #: interval; the membrane's settling: its radius): a tenth of the test's own rate.
 CREEP_FRACTION_OF_SHEAR_RATE = 0.1
 #: The shear stage's first rows are dense: EARLY_ROWS rows over the first EARLY_STRAIN of axial
-#: strain (within a control interval where it is longer than that, never sparser than
-#: output_interval), so that the
+#: strain (one per control interval at least, never sparser than output_interval), so that the
 #: initial modulus is a tangent fitted on many points where the curve is straight (the cost:
 #: EARLY_ROWS extra table rows and contact-force snapshots).
 EARLY_ROWS = 20
@@ -109,14 +108,12 @@ def settle_criterion(grains: Grains, critical: float) -> tuple[float, float]:
 
 
 def early_row_steps(wanted: float, control: int) -> int:
-    """The dense first rows' interval in steps for ``wanted`` steps a row: whole control intervals
-    when it is longer than one, else the largest divisor of the control interval not above it (so
-    the rows stay on the grid of both engines: LIGGGHTS prints within a run, YADE splits the
-    interval), at least one step."""
-    if wanted >= control:
-        return max(1, math.ceil(wanted / control)) * control
-    divisors = {k for i in range(1, math.isqrt(control) + 1) if control % i == 0 for k in (i, control // i)}
-    return max(d for d in divisors if d <= max(1.0, wanted))
+    """The dense first rows' interval in steps for ``wanted`` steps a row: whole control intervals,
+    at least one. Not shorter: within an interval the lateral servo does not act (the Lamé wall
+    holds its radius), so rows inside it would measure a partly confined modulus (with rows every
+    5 steps the smoke sample's E_i came out 25-40 % higher against the Lamé wall than against the
+    membrane)."""
+    return max(1, math.ceil(wanted / control)) * control
 
 
 def schedule(spec: Spec, grains: Grains, geo: Geometry, strain_rate: float, dt: float, control: int,

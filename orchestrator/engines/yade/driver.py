@@ -1034,17 +1034,10 @@ def shear():
 
     outputs(start=True)  # the reference row of the shear stage (eps_a = 0)
     # phases of constant platen velocity: loading, or the unloading half of an unload-reload cycle
-    early = schedule.interval_pieces(CONTROL, P["early_output_steps"])  # dense first rows within an interval
-    interval = 0
     for v_top, v_bottom, chunks in schedule.shear_schedule(P["shear_phases"], P["strain_rate"], h0):
         set_platen_velocity(v_top, v_bottom)
         for _ in range(chunks):
-            pieces = early if interval < P["early_chunks"] else [CONTROL]
-            for k, piece in enumerate(pieces):
-                run_chunk(piece)
-                if k < len(pieces) - 1:  # a dense row inside the interval (its end's row follows)
-                    outputs()
-            interval += 1
+            run_chunk(CONTROL)
             if BONDS.pairs:
                 BONDS.check()
             outputs()
