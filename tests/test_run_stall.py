@@ -39,7 +39,8 @@ def test_a_run_stuck_at_its_target_says_so(tmp_path):
     assert state["stage"] == "isotropic" and at_target(state) and state["unbalanced"] > 1.0e-9
     line = describe(state)
     assert "at its target stresses, but the unbalanced-force test had not passed" in line
-    assert f"ctt: {line}" in done.stderr  # the CLI prints where the run stood
+    lines = done.stderr.strip().splitlines()
+    assert lines[-2] == f"ctt: {line}" and lines[-1].startswith("ctt: error: ")  # where it stood, then the error
     status = yaml.safe_load((run_dir / "status.json").read_text())
     assert status["state"] == "failed" and status["last_state"] == line
 

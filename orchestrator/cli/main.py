@@ -453,8 +453,8 @@ def main(argv: list[str] | None = None) -> int:
             print(printable(line), file=sys.stderr)
         return exc.exit_code
     except CttError as exc:
+        _print_last_state(getattr(exc, "run_dir", None))  # where it stood, then the error: the last word
         print(printable(f"ctt: error: {exc}"), file=sys.stderr)
-        _print_last_state(getattr(exc, "run_dir", None))
         return exc.exit_code
     except OSError as exc:  # a write outside a run (a report, a series record): one line, no traceback
         print(printable(f"ctt: error: {describe_failure(exc)}"), file=sys.stderr)
