@@ -195,7 +195,7 @@ def test_a_full_disk_ends_the_run_as_failed_with_the_reason(tiny_filesystem):
     leftovers = [p.name for p in run_dir.iterdir() if ".tmp" in p.name or p.name == ".reserve"]
     assert leftovers == []
     # what was computed stays readable: the partial test, said to be partial
-    os.unlink(run_dir / "contact_forces.dump")  # room for the summary's files
+    (run_dir / "contact_forces.dump").unlink(missing_ok=True)  # room for the summary's files (none: full before shear)
     summarize = subprocess.run(_ctt("summarize", str(run_dir)), capture_output=True, text=True, cwd=ROOT)
     if summarize.returncode == 0:
         assert "did not reach its target strain" in summarize.stderr
