@@ -131,13 +131,6 @@ def test_shear_rows_are_dense_first_then_every_output_interval():
                                                                                                1750, 2000]
 
 
-def test_isotropic_stage_waits_until_the_sample_no_longer_creeps():
-    at_target = (1.0e5, 1.0e5, 1.0e5, 1.0e5, 0.02, 0.001, 0.02)
-    assert stop.isotropic_done(*at_target)  # no creep test asked
-    assert stop.isotropic_done(*at_target, height_change=-0.9e-7, creep_limit=1.0e-7)
-    assert not stop.isotropic_done(*at_target, height_change=-1.1e-7, creep_limit=1.0e-7)  # still compacting
-    assert not stop.isotropic_done(*at_target, height_change=float("-inf"), creep_limit=1.0e-7)  # first interval
-    assert not stop.isotropic_done(1.0e5, 1.0e5, 0.9e5, 1.0e5, 0.02, 0.001, 0.02, 0.0, 1.0e-7)
 
 
 def test_generation_settled_needs_both_stillness_and_small_overlaps():

@@ -10,11 +10,6 @@ with S the sum of the accepted interval errors and pi's anti-windup (the sum tak
 error only while the speed stays within its limit, or when the error unwinds it). The integral
 term removes the lag of a proportional servo behind a sample that keeps compacting under the
 load: with P alone a creeping seed-000 sample held its platens 3-7 % below σ3 for 1.4 M steps.
-The membrane stage's symmetric servo stays proportional (integral 0): there an integral term,
-wound up over the membrane's first settling, kept the platens receding at its own speed while the
-membrane squeezed the sample longer, so the settling's no-creep test never passed (YADE,
-configs/smoke_membrane.yaml with seed 8: mean stress at σ3 within 0.1 %, still creeping after
-40 000 steps, where P alone settles).
 
 The speed is evaluated at every sample (LIGGGHTS every step, equal-style ``v_vtop``/``v_vbot``;
 YADE every ``sample_every`` steps); the sum is updated once per control interval

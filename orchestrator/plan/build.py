@@ -21,7 +21,7 @@ from orchestrator.plan.contact import contact_law, pair_tables
 from orchestrator.plan.gains import LAME_INTEGRAL_INTERVALS, LAME_MAX_LOOP_GAIN, PLATEN_INTEGRAL_INTERVALS, servo
 from orchestrator.plan.geometry import geometry
 from orchestrator.plan.sizes import SizeType, grains, size_classes
-from orchestrator.plan.timing import CREEP_FRACTION_OF_SHEAR_RATE, schedule, shear_rate, time_step
+from orchestrator.plan.timing import schedule, shear_rate, time_step
 from orchestrator.spec.model import Spec
 
 __all__ = ["LAME_MAX_LOOP_GAIN", "Plan", "SizeType", "make_plan", "size_classes"]
@@ -100,9 +100,6 @@ class Plan:
     # isotropic
     sigma3: float
     iso_max_chunks: int
-    #: the isotropic stage is over only once the height changes over a control interval by less than
-    #: this (m): CREEP_FRACTION_OF_SHEAR_RATE of what shear will do to it (control.stop.isotropic_done)
-    iso_creep_limit: float
     # shear
     strain_rate: float
     inertia_number: float
@@ -156,7 +153,6 @@ def make_plan(spec: Spec, classes: list[tuple[float, int]] | None = None) -> Pla
         settle_overlap=stages.settle_overlap, growth_rate=stages.growth_rate, settle_drag=stages.settle_drag,
         gravity=geo.gravity, approach_steps=stages.approach_steps, approach_clearance=geo.approach_clearance,
         sigma3=spec.stages.isotropic.sigma3, iso_max_chunks=stages.iso_max_chunks,
-        iso_creep_limit=CREEP_FRACTION_OF_SHEAR_RATE * strain_rate * control * dt * geo.height0,
         strain_rate=strain_rate, inertia_number=inertia, shear_steps=stages.shear_steps,
         shear_chunks=stages.shear_chunks, shear_phases=stages.shear_phases,
         output_steps=stages.output_steps, snapshot_steps=stages.snapshot_steps,

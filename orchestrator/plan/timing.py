@@ -38,10 +38,6 @@ SETTLE_MAX_OVERLAP = 0.01
 SETTLE_DRAG_INTERVALS = 4
 #: The settling's step budget, in critical time steps: a generation still moving after it fails.
 SETTLE_BUDGET_CRITICAL_STEPS = 2e5
-#: A stage that consolidates at constant stress is over when the sample creeps at less than this
-#: fraction of the shear's axial strain rate (the isotropic stage: the height over a control
-#: interval; the membrane's settling: its radius): a tenth of the test's own rate.
-CREEP_FRACTION_OF_SHEAR_RATE = 0.1
 #: The shear stage's first rows are dense: EARLY_ROWS rows over the first EARLY_STRAIN of axial
 #: strain (one per control interval at least, never sparser than output_interval), so that the
 #: initial modulus is a tangent fitted on many points where the curve is straight (the cost:

@@ -183,9 +183,8 @@ def _servos(plan: Plan) -> dict[str, Any]:
     sample_every = schedule.sample_period(plan.control_interval, SAMPLE_EVERY)
     # the platens' PI rule (orchestrator/control/servo.py): its speed every step from the
     # window-mean error, its error sum updated once per interval (platen_update)
-    platens = {name: pi_expressions(f"v_e{name}", f"v_S{name}", plan.platen_gain,
-                                    0.0 if name == "mean" else plan.platen_integral, plan.max_wall_speed)
-               for name in ("top", "bot", "mean")}  # the membrane stage's symmetric servo: P only (servo.py)
+    platens = {name: pi_expressions(f"v_e{name}", f"v_S{name}", plan.platen_gain, plan.platen_integral,
+                                    plan.max_wall_speed) for name in ("top", "bot", "mean")}
     return {
         # the Lamé wall's radius step per control interval (orchestrator/control/lame.py: the PI rule
         # of orchestrator/control/pi.py with its anti-windup)

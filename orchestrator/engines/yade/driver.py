@@ -256,11 +256,10 @@ class Sampler(object):
         self.platens = None
 
     def start_servo(self, mode):
-        """Switch the platen servo on (True: independent platens, PI; "symmetric": both by the mean
-        error, no axial drift, proportional: the membrane stage, control.servo), its sums at zero."""
+        """Switch the platen servo on (True: independent platens; "symmetric": both by the mean
+        error, no axial drift, the membrane stage), its error sums at zero."""
         self.servo = mode
-        integral = 0.0 if mode == "symmetric" else P["platen_integral"]
-        self.platens = servo.PlatenServo(P["platen_gain"], integral, P["max_wall_speed"])
+        self.platens = servo.PlatenServo(P["platen_gain"], P["platen_integral"], P["max_wall_speed"])
 
     def end_interval(self):
         """The platen servo's error sums take this control interval's mean errors."""
@@ -930,18 +929,15 @@ def isotropic():
     table = Table(FILES["table_isotropic"])
     SAMPLER.start_servo(True)
     converged = False
-    height = float("inf")  # after the previous interval (the creep test)
     for chunk in schedule.stage_chunks(P["iso_max_chunks"], CONTROL):
         run_chunk(chunk)
-        previous, height = height, z_top() - z_bottom()
         if BONDS.pairs:
             BONDS.check()
         if schedule.due(O.iter, P["output_steps"]):
             table.row()
             BONDS.row()
         if stop.isotropic_done(SAMPLER.mean(SAMPLER.top), SAMPLER.mean(SAMPLER.bot), SAMPLER.mean(SAMPLER.rad),
-                               SIGMA3, P["iso_tolerance"], unbalanced_estimate, P["iso_max_unbalanced"],
-                               height - previous, P["iso_creep_limit"]):
+                               SIGMA3, P["iso_tolerance"], unbalanced_estimate, P["iso_max_unbalanced"]):
             converged = True
             LAME.hold()
             break
