@@ -18,7 +18,7 @@ from dataclasses import asdict, dataclass, field
 from typing import Any
 
 from orchestrator.plan.contact import contact_law, pair_tables
-from orchestrator.plan.gains import LAME_INTEGRAL_INTERVALS, LAME_MAX_LOOP_GAIN, PLATEN_INTEGRAL_INTERVALS, servo
+from orchestrator.plan.gains import LAME_INTEGRAL_INTERVALS, LAME_MAX_LOOP_GAIN, servo
 from orchestrator.plan.geometry import geometry
 from orchestrator.plan.sizes import SizeType, grains, size_classes
 from orchestrator.plan.timing import schedule, shear_rate, time_step
@@ -75,9 +75,8 @@ class Plan:
     lame_integral: float
     lame_relaxation: float  # λ the wall rule uses: boundary.relaxation, lowered to cap the loop gain
     lame_loop_gain: float  # the loop gain estimate λ·C·M/R at that λ (at most LAME_MAX_LOOP_GAIN)
-    # platen servo (orchestrator/control/servo.py): v = platen_gain (e + platen_integral S)
+    # platen servo
     platen_gain: float
-    platen_integral: float
     # periodic cell servo (orchestrator/control/cell.py; zeros without a periodic cell): the strain
     # rate of a side (extension positive) is cell_gain (e + cell_integral S), limited to cell_max_rate
     cell_gain: float
@@ -146,7 +145,7 @@ def make_plan(spec: Spec, classes: list[tuple[float, int]] | None = None) -> Pla
         lame_step=ctl.lame_relaxation * ctl.lame_compliance, lame_integral=1.0 / LAME_INTEGRAL_INTERVALS,
         lame_relaxation=ctl.lame_relaxation,
         lame_loop_gain=ctl.lame_relaxation * ctl.lame_compliance * ctl.modulus / geo.radius0,
-        platen_gain=ctl.platen_gain, platen_integral=1.0 / PLATEN_INTEGRAL_INTERVALS,
+        platen_gain=ctl.platen_gain,
         cell_gain=ctl.cell_gain, cell_integral=ctl.cell_integral, cell_max_rate=ctl.cell_max_rate,
         initial_scale=stages.initial_scale, growth_steps=stages.growth_steps, settle_steps=stages.settle_steps,
         settle_max_chunks=stages.settle_max_chunks, settle_speed=stages.settle_speed,

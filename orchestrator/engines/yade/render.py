@@ -225,7 +225,7 @@ def params(spec_dict: dict[str, Any], plan: Plan, packing: PreparedPacking, spec
         "iso_max_chunks": plan.iso_max_chunks, "shear_chunks": plan.shear_chunks,
         "shear_phases": plan.shear_phases,
         "sigma3": plan.sigma3, "iso_tolerance": iso["tolerance"], "iso_max_unbalanced": iso["max_unbalanced"],
-        "platen_gain": plan.platen_gain, "platen_integral": plan.platen_integral, "max_wall_speed": plan.max_wall_speed,
+        "platen_gain": plan.platen_gain, "max_wall_speed": plan.max_wall_speed,
         "lame_step": plan.lame_step, "lame_integral": plan.lame_integral, "max_wall_step": plan.max_wall_step,
         "strain_rate": plan.strain_rate, "d_mean": plan.d_mean, "n_particles": plan.n_particles,
         "box": plan.box,
