@@ -82,6 +82,9 @@ def test_summary_equals_values_recomputed_from_results_csv(engine_run):
     summary = json.loads((engine_run.path / "summary.json").read_text())
     # the completion fields come from the spec and the solver's output, the rest from the table
     completion = {key: summary.pop(key) for key in ("target_axial_strain", "eps_a_reached", "reached_target_strain")}
+    # what makes the file self-describing (tests/test_summary_schema.py checks it)
+    described = {key: summary.pop(key) for key in ("schema", "complete", "conditions", "units")}
+    assert described["complete"] is completion["reached_target_strain"]
     # the generation's figures come from generated.dump and the isotropic stage's first row
     generation = {key: summary.pop(key) for key in ("generation_max_overlap", "generation_mean_overlap",
                                                      "generation_stress_ratio")}
@@ -159,7 +162,10 @@ def test_particle_and_contact_snapshots_parse(engine_run):
 def test_status_records_solver_warnings(engine_run):
     status = json.loads((engine_run.path / "status.json").read_text())
     assert isinstance(status["warnings"], list)
-    assert not any("CTT_WARNING" in w for w in status["warnings"])  # the smoke sample converges
+    # the smoke sample converges; its first rows (one per control interval) give E_i fewer than
+    # eight points, which the status says (issue 21 item 1)
+    warnings = [w for w in status["warnings"] if "CTT_WARNING" in w]
+    assert all(w.startswith("CTT_WARNING initial modulus: fitted on ") for w in warnings), warnings
 
 
 def test_finished_run_made_by_another_ctt_is_set_aside_and_rerun(tmp_path):
