@@ -201,7 +201,7 @@ def _run_locked(run: RunDir, spec: Spec, rendered: Rendered, command: SolverComm
             raise
         warnings = [line.strip() for line in stdout.splitlines() if line.startswith(("CTT_WARNING", "WARNING"))]
         warnings += result_warnings(summary)
-        run.write_status(state="finished", reason=None, solver_version=version, solver_seconds=solver_seconds,
+        run.write_status(state="finished", reason=None, solver_seconds=solver_seconds,
                          warnings=warnings, total_seconds=time.perf_counter() - wall_start)
         return run
     except BaseException as exc:

@@ -29,17 +29,10 @@ import pandas as pd
 
 from orchestrator.api import DEFAULT_TIMEOUT, run_loaded
 from orchestrator.run.rundir import RunDir
-from orchestrator.spec.loading import merge, parse_spec, read_yaml, spec_to_dict
+from orchestrator.spec.loading import merge, nested, parse_spec, read_yaml, spec_to_dict
 from orchestrator.spec.model import Spec
 
 SpecLike = Union[str, Path, dict, Spec]
-
-
-def _nested(path: str, value: Any) -> dict[str, Any]:
-    out: Any = value
-    for part in reversed(path.split(".")):
-        out = {part: out}
-    return out
 
 
 def spec_data(spec: SpecLike, overrides: dict[str, Any]) -> tuple[dict[str, Any], str, Optional[Path]]:
@@ -53,7 +46,7 @@ def spec_data(spec: SpecLike, overrides: dict[str, Any]) -> tuple[dict[str, Any]
         path = Path(spec)
         data, source, base = read_yaml(path), str(path), path.parent
     for key, value in overrides.items():
-        data = merge(data, _nested(key.replace("__", "."), value))
+        data = merge(data, nested(key.replace("__", "."), value))
     return data, source, base
 
 
@@ -133,7 +126,7 @@ class SeriesResult:
         return pd.read_csv(self.path / "members.csv")
 
     def plot(self) -> Any:
-        """q–εa of every finished member on one axis, labelled by its swept values."""
+        """q–εa of every finished member on one axis, labelled by member and σ3."""
         from orchestrator.report.plots import plot_stress_strain, pyplot
 
         plt = pyplot()

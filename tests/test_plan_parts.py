@@ -126,8 +126,3 @@ def test_make_plan_composes_the_parts():
     assert plan.neighbor_bin == g.d_max + plan.skin and plan.n_types == plan.wall_type == g.wall_type
     assert make_plan(spec, [(2e-3, 10)]).n_particles == 10
 
-
-def test_early_rows_are_whole_control_intervals():
-    from orchestrator.plan.timing import early_row_steps
-
-    assert early_row_steps(7.3, 50) == 50 and early_row_steps(120.0, 50) == 150 and early_row_steps(0.0, 50) == 50

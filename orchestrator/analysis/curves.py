@@ -52,10 +52,9 @@ def _initial_window(shear: pd.DataFrame, i_peak: int) -> pd.DataFrame:
     """The rows of the initial-modulus fit: of the first rows, up to where q first exceeds
     INITIAL_Q_FRACTION of the peak (never past the peak), the INITIAL_FIT_POINTS consecutive ones
     with the steepest least-squares slope of q on εa: the straight loading part, after the
-    start-up transient of the platens (dense first rows show q jump and pause in the first
-    steps) and before the bend. Fewer rows there: all of them, at least MIN_FIT_POINTS (the run's
-    status warns). By the mean-value theorem the steepest tangent below q_peak/2 is at least the
-    secant E50, so E_i >= E50 on a curve that hardens up to its peak."""
+    start-up transient of the platens and before the bend. Fewer rows there: all of them, at
+    least MIN_FIT_POINTS (the run's status warns). On a curve whose tangent falls as it hardens
+    the steepest initial slope is at least the secant E50."""
     q = shear["q"].to_numpy()
     q_peak = q[i_peak]
     above = np.nonzero(q[: i_peak + 1] > INITIAL_Q_FRACTION * q_peak)[0]

@@ -95,7 +95,7 @@ def _cmd_vtk(args: argparse.Namespace) -> int:
     from orchestrator.report.vtk import write_vtk
 
     for pvd in write_vtk(Path(args.run_dir), Path(args.out) if args.out else None):
-        print(f"wrote {pvd} ({len(pvd.read_text().splitlines()) - 5} snapshots)")
+        print(f"wrote {pvd} ({pvd.read_text().count('<DataSet ')} snapshots)")
     print("open the .pvd files in ParaView (grains: Point Gaussian, scale by radius) or OVITO")
     return 0
 

@@ -81,11 +81,14 @@ class RunStats:
 
     started: int = 0
     reused: int = 0
-    failed: int = 0
     batches: int = 0
     wall_seconds: float = 0.0
     #: each failed run: its name, point θ, test and packing seed, why it failed and where it stood
     failures: list[dict] = field(default_factory=list)
+
+    @property
+    def failed(self) -> int:
+        return len(self.failures)
 
 
 #: the columns of results.csv a curve is read from
@@ -212,7 +215,6 @@ class Evaluator:
                 ok = member["state"] == "finished" and member.get("run_dir")
                 self._done[h] = member["run_dir"] if ok else None
                 if not ok:
-                    self.stats.failed += 1
                     self.stats.failures.append(failure_record(todo[h].name, member, where[h]))
             self.stats.batches += 1
         predictions = []

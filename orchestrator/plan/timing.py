@@ -39,7 +39,9 @@ SETTLE_DRAG_INTERVALS = 4
 #: The settling's step budget, in critical time steps: a generation still moving after it fails.
 SETTLE_BUDGET_CRITICAL_STEPS = 2e5
 #: The shear stage's first rows are dense: EARLY_ROWS rows over the first EARLY_STRAIN of axial
-#: strain (one per control interval at least, never sparser than output_interval), so that the
+#: strain (one per control interval at least, never sparser than output_interval: within an
+#: interval the lateral servo does not act, and rows every 5 steps gave membrane/Lamé-wall E_i
+#: 0.74 on the mean of five smoke packings against 1.04 at whole intervals), so that the
 #: initial modulus is a tangent fitted on many points where the curve is straight (the cost:
 #: EARLY_ROWS extra table rows and contact-force snapshots).
 EARLY_ROWS = 20
@@ -103,15 +105,6 @@ def settle_criterion(grains: Grains, critical: float) -> tuple[float, float]:
     return speed, SETTLE_MAX_OVERLAP * grains.d_min
 
 
-def early_row_steps(wanted: float, control: int) -> int:
-    """The dense first rows' interval in steps for ``wanted`` steps a row: whole control intervals,
-    at least one. Not shorter: within an interval the lateral servo does not act (the Lamé wall
-    holds its radius), so rows inside it would measure a partly confined modulus (with rows every
-    5 steps the smoke sample's E_i came out 25-40 % higher against the Lamé wall than against the
-    membrane)."""
-    return max(1, math.ceil(wanted / control)) * control
-
-
 def schedule(spec: Spec, grains: Grains, geo: Geometry, strain_rate: float, dt: float, control: int,
              crossing_time: float, max_wall_speed: float, critical: float) -> Schedule:
     """The stages' step counts, in whole control intervals of ``control`` time steps."""
@@ -134,10 +127,10 @@ def schedule(spec: Spec, grains: Grains, geo: Geometry, strain_rate: float, dt: 
                         {"direction": 1, "chunks": rest}]
         shear_chunks = first + back + rest
     output_steps = chunks(shear.output_interval / (strain_rate * dt)) * control
-    early_output_steps = min(output_steps, early_row_steps(EARLY_STRAIN / EARLY_ROWS / (strain_rate * dt), control))
+    early_output_steps = min(output_steps, chunks(EARLY_STRAIN / EARLY_ROWS / (strain_rate * dt)) * control)
     early_chunks = 0
     if early_output_steps < output_steps:
-        early_chunks = min(shear_phases[0]["chunks"], max(1, math.ceil(EARLY_ROWS * early_output_steps / control)))
+        early_chunks = min(shear_phases[0]["chunks"], EARLY_ROWS * early_output_steps // control)
     snapshot_steps = max(1, round(shear.snapshot_interval / (strain_rate * dt) / output_steps)) * output_steps
 
     scale = s.generation.initial_scale if s.generation.method == "radius_growth" else 1.0

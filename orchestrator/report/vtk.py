@@ -24,7 +24,6 @@ collection is a short XML file written here.
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 from typing import Any, Optional
@@ -101,25 +100,24 @@ def write_vtk(run_dir: Path, out: Optional[Path] = None) -> list[Path]:
     import meshio
 
     from orchestrator.parse.outputs import read_engine_dump, resolve
-    from orchestrator.parse.table import read_particles, read_raw_table, read_stage_table
+    from orchestrator.parse.table import periodic_as_raw, read_particles, read_plan, read_raw_table
 
     run_dir = Path(run_dir)
     out = Path(out) if out is not None else run_dir / VTK_FOLDER
-    if not (run_dir / contract.PLAN_JSON).is_file():
-        raise ParseError(f"{run_dir}: not a ctt run directory (no {contract.PLAN_JSON})")
-    plan = json.loads((run_dir / contract.PLAN_JSON).read_text())
+    plan = read_plan(run_dir)  # ParseError naming plan.json outside a run directory
     periodic, n, dt = plan.get("boundary") == "periodic", int(plan["n_particles"]), float(plan["timestep"])
     if not (run_dir / contract.PARTICLES_DUMP).exists():
         raise ParseError(f"{run_dir / contract.PARTICLES_DUMP}: missing: the run wrote no grain snapshot yet")
     grains = read_particles(run_dir)
     grains = grains[grains["id"] <= n]
     table_path = run_dir / contract.TABLE_SHEAR
-    raw = read_stage_table(table_path, periodic)
+    cell = read_raw_table(table_path, contract.PERIODIC_RAW_COLUMNS) if periodic else None
+    raw = periodic_as_raw(cell) if periodic else read_raw_table(table_path)
     if raw.empty:
         raise ParseError(f"{table_path}: no rows")
     shift, speed = _frame_shift(raw, dt)
     rows = raw.set_index(raw["step"].astype(int))
-    cell = read_raw_table(table_path, contract.PERIODIC_RAW_COLUMNS).set_index("step") if periodic else None
+    sides = cell.set_index("step") if periodic else None
     membrane = None
     if (run_dir / contract.MEMBRANE_DUMP).exists():
         membrane = read_engine_dump(run_dir / contract.MEMBRANE_DUMP, resolve(run_dir), contract.STATE_COLUMNS)
@@ -146,7 +144,7 @@ def write_vtk(run_dir: Path, out: Optional[Path] = None) -> list[Path]:
                                                              point_data={"radius": spheres["radius"].to_numpy()})))
         row = rows.loc[step]
         if periodic:
-            side = cell.loc[step]
+            side = sides.loc[step]
             wall_points, wall_cells = _cell_box(float(side["lx"]), float(side["ly"]), float(side["lz"]))
         else:
             wall_points, wall_cells = _cylinder_walls(float(row["wall_radius"]), float(row["z_bottom"]) - dz,

@@ -42,7 +42,7 @@ from orchestrator.run.rundir import RunDir, json_text, run_dir_for
 from orchestrator.run.process import StopRequest, clear_stop, request_stop, stop_reason, thread_stop
 from orchestrator.spec.model import Spec
 from orchestrator.engines import check_engine
-from orchestrator.spec.loading import merge, parse_spec, read_yaml, spec_to_dict
+from orchestrator.spec.loading import merge, nested, parse_spec, read_yaml, spec_to_dict
 
 Scalar = Union[float, int, str, bool]
 DASK_STOP_POLL_SECONDS = 1.0  # how often a member on a Dask worker looks for the series' stop
@@ -83,13 +83,6 @@ class Series:
 
         text = "".join(spec_hash(m.spec) for m in self.members)
         return hashlib.sha256(text.encode()).hexdigest()[:8]
-
-
-def _nested(key: str, value: Any) -> dict[str, Any]:
-    out: Any = value
-    for part in reversed(key.split(".")):
-        out = {part: out}
-    return out
 
 
 def _combinations(sweep: dict[str, list[Scalar]], mode: str, source: str) -> list[dict[str, Scalar]]:
@@ -133,7 +126,7 @@ def build_series(data: dict[str, Any], source: str, base_dir: Optional[Path] = N
     for i, values in enumerate(_combinations(final_sweep, final_mode, source)):
         update: dict[str, Any] = {"name": f"{base.name[:56]}-m{i + 1:02d}"}
         for key, value in values.items():
-            update = merge(update, _nested(key, value))
+            update = merge(update, nested(key, value))
         label = f"{source} (series member {i + 1}: {values})"
         member = parse_spec(merge(base_dict, update), label)
         check_engine(member, label)

@@ -171,6 +171,14 @@ def load_spec(path: str | Path) -> Spec:
     return parse_spec(read_yaml(path), str(path), path.parent)
 
 
+def nested(key: str, value: Any) -> dict[str, Any]:
+    """``{"a": {"b": value}}`` for the dotted key ``"a.b"`` (an update for :func:`merge`)."""
+    out: Any = value
+    for part in reversed(key.split(".")):
+        out = {part: out}
+    return out
+
+
 def merge(base: dict[str, Any], update: dict[str, Any]) -> dict[str, Any]:
     """``base`` with ``update`` merged in recursively (nested mappings merged, other values replaced)."""
     out = dict(base)

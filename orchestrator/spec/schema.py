@@ -107,7 +107,6 @@ def starting_spec(name: str, engine: Optional[str] = None, boundary: str = "lame
     data["name"] = name
     if engine:
         data["engine"] = engine
-    parse_spec(data, f"ctt init {name}", source.parent)  # the same checks as ctt validate's spec part
     head = [f"# yaml-language-server: $schema={schema_ref}",
             f"# {name}: a conventional triaxial test, started by `ctt init` from configs/{STARTERS[boundary]}.",
             "# SI units, compression positive. Every key: docs/spec-reference.md. Check it with `ctt validate`."]
