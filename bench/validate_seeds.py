@@ -23,7 +23,7 @@ import math
 import shutil
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Optional, Sequence
 
@@ -33,15 +33,18 @@ import pandas as pd
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
+from bench import _seed_records as seed_records  # noqa: E402
 from bench._pages import fmt  # noqa: E402
+from orchestrator.api import render_spec  # noqa: E402
 from orchestrator.core import provenance  # noqa: E402
 from orchestrator.run.process import sigterm_stops_solvers  # noqa: E402
 from orchestrator.run.rundir import RESULTS, RunDir, run_dir_for  # noqa: E402
-from orchestrator.series.sweep import Series, build_series, run_series  # noqa: E402
+from orchestrator.series.sweep import Member, Series, build_series, run_series  # noqa: E402
 from orchestrator.spec.loading import read_yaml, spec_hash  # noqa: E402
 
 PAGE = ROOT / "docs" / "validation" / "seeds.md"
 FIGURES = "seeds"  # folder beside the page
+RECORDS = "seed-runs"  # folder beside the page: one record per finished run (bench/_seed_records.py)
 WRITER = "python bench/validate_seeds.py"
 SIGMA3 = "stages.isotropic.sigma3"
 INERTIA = "stages.shear.inertia_number"
@@ -155,15 +158,20 @@ class MemberResult:
     packing: int
     inertia_factor: float
     sigma3: float
-    run_dir: Optional[Path]
+    name: str  # the run directory's name
+    run_dir: Optional[Path]  # None where only the record beside the page is left
     state: str
     figures: dict[str, Any] = field(default_factory=dict)
-    table: Optional[pd.DataFrame] = None  # results.csv of a finished run
+    table: Optional[pd.DataFrame] = None  # results.csv of a finished run (its record: shear rows thinned)
+    recorded: dict[str, Any] = field(default_factory=dict)  # commit and date of the record
 
 
 def member_dir(runs_dir: Path, series: Series, index: int) -> Path:
-    spec = series.members[index].spec
-    return run_dir_for(runs_dir, spec.name, spec_hash(spec)).path
+    return member_path(runs_dir, series.members[index])
+
+
+def member_path(runs_dir: Path, member: Member) -> Path:
+    return run_dir_for(runs_dir, member.spec.name, spec_hash(member.spec)).path
 
 
 def member_figures(run: RunDir, table: pd.DataFrame, mc_points: int) -> dict[str, Any]:
@@ -198,8 +206,10 @@ def member_figures(run: RunDir, table: pd.DataFrame, mc_points: int) -> dict[str
     return out
 
 
-def collect(case: Case, runs_dir: Path, packings: int, mc_points: int) -> list[MemberResult]:
-    """Every member of the case that exists under ``runs_dir``, finished or not."""
+def collect(case: Case, runs_dir: Path, packings: int, mc_points: int, records: Path,
+            stamp: provenance.Provenance) -> list[MemberResult]:
+    """Every member of the case: a finished run under ``runs_dir`` whose inputs are the ones the
+    current ctt renders (recorded beside the page), else that member's record, else its state."""
     out = []
     plans = [(p, 1.0) for p in range(packings)] + [(0, 0.5)]
     for packing, factor in plans:
@@ -207,28 +217,47 @@ def collect(case: Case, runs_dir: Path, packings: int, mc_points: int) -> list[M
         for i, member in enumerate(series.members):
             path = member_dir(runs_dir, series, i)
             sigma3 = float(member.values[SIGMA3])
-            if not path.exists():
-                out.append(MemberResult(case.key, packing, factor, sigma3, None, "not run"))
-                continue
-            run = RunDir(path)
-            state = run.read_status().get("state", "unknown")
-            result = MemberResult(case.key, packing, factor, sigma3, path, state)
-            if state == "finished" and (path / RESULTS).exists():
-                result.table = run.results()
-                result.figures = member_figures(run, result.table, mc_points)
+            files = render_spec(member.spec).files
+            digest = seed_records.inputs_digest(files)
+            result = MemberResult(case.key, packing, factor, sigma3, path.name, None, "not run")
+            if path.exists():
+                run = RunDir(path)
+                result.run_dir, result.state = path, run.read_status().get("state", "unknown")
+                if result.state == "finished" and not run.inputs_match(files):
+                    result.state = "finished by another version of ctt (stale)"
+                elif result.state == "finished" and (path / RESULTS).exists():
+                    result.table = run.results()
+                    kept = seed_records.read(records, path.name, digest)
+                    result.figures = kept[0] if kept else member_figures(run, result.table, mc_points)
+                    seed_records.write(records, path.name, digest, result.figures, result.table, stamp)
+                    result.recorded = seed_records.read(records, path.name, digest)[2]
+            if not result.figures and (kept := seed_records.read(records, path.name, digest)):
+                result.figures, result.table, result.recorded = kept
+                result.state = "finished (record)"
             out.append(result)
     return out
 
 
+def recorded(member: Member, runs_dir: Path, records: Path) -> bool:
+    """Whether ``member`` has a record of the inputs ctt renders now and no run directory."""
+    path = member_path(runs_dir, member)
+    digest = seed_records.inputs_digest(render_spec(member.spec).files)
+    return not path.exists() and seed_records.read(records, path.name, digest) is not None
+
+
 # --------------------------------------------------------------------------- running
 
-def run_case(case: Case, runs_dir: Path, packings: int, workers: int) -> None:
-    """The first packing's series, the half-rate check, then the other packings (resumable)."""
+def run_case(case: Case, runs_dir: Path, packings: int, workers: int, records: Path) -> None:
+    """The first packing's series, the half-rate check, then the other packings (resumable: a
+    finished run, or a member recorded beside the page, is not run again)."""
     order = [(0, 1.0), (0, 0.5)] + [(p, 1.0) for p in range(1, packings)]
     for packing, factor in order:
         series = case.series(packing, factor)
-        print(f"{case.key}: packing {packing + 1}, I x{factor:g}: {len(series.members)} members", flush=True)
-        run_series(series, runs_dir, workers=workers, quiet=True)
+        todo = [m for m in series.members if not recorded(m, runs_dir, records)]
+        print(f"{case.key}: packing {packing + 1}, I x{factor:g}: {len(series.members)} members, "
+              f"{len(series.members) - len(todo)} recorded", flush=True)
+        if todo:
+            run_series(replace(series, members=todo), runs_dir, workers=workers, quiet=True)
 
 
 # --------------------------------------------------------------------------- the page
@@ -405,7 +434,10 @@ def page_body(results: dict[str, list[MemberResult]], figure_dir: Path, cost: li
              "measured on this page's runs" + (f" ({rate:.3g} grain-steps per second)" if rate else
                                                   " (none finished yet)") + "; `--np N` divides it on N cores.", "",
              *out_of_reach("series_seed001.yaml", rate), ""]
-    body += ["## Cost", "", "| run | grains | shear steps reached | solver time (s) |", "| --- | --- | --- | --- |",
+    body += ["## Cost", "", "Each finished run is kept as a record in [seed-runs/](seed-runs/) (its figures and "
+             "thinned shear rows), so the page outlives the runs/ folder; 'recorded' gives the commit whose "
+             "rendered inputs it ran (a change of them runs the member again).", "",
+             "| run | grains | shear steps reached | solver time (s) | recorded |", "| --- | --- | --- | --- | --- |",
              *cost, ""]
     return body
 
@@ -442,10 +474,12 @@ def cost_rows(results: dict[str, list[MemberResult]]) -> list[str]:
     for key, members in results.items():
         for m in members:
             if m.figures:
-                rows.append(f"| {m.run_dir.name} | {m.figures.get('n_grains') or 'n/a'} | "
-                            f"εa = {fmt(m.figures['eps_a_end'], 100, 3)} % | {fmt(m.figures['solver_seconds'], 1, 4)} |")
+                made = f"`{m.recorded.get('commit', '?')}`, {m.recorded.get('date', '?')}"
+                rows.append(f"| {m.name} | {m.figures.get('n_grains') or 'n/a'} | "
+                            f"εa = {fmt(m.figures['eps_a_end'], 100, 3)} % | {fmt(m.figures['solver_seconds'], 1, 4)} | "
+                            f"{made} |")
             elif m.run_dir is not None:
-                rows.append(f"| {m.run_dir.name} | | {m.state} | |")
+                rows.append(f"| {m.name} | | {m.state} | | |")
     return rows
 
 
@@ -465,12 +499,16 @@ def main(argv: Optional[list[str]] = None) -> int:
     command = " ".join([WRITER, *(argv if argv is not None else sys.argv[1:])])
     stamp = provenance.collect(ROOT, command=command)
     cases = [BY_KEY[k] for k in args.cases] if args.cases else list(CASES)
+    records = args.page.parent / RECORDS
     start = time.perf_counter()
     if not args.page_only:
         with sigterm_stops_solvers():
             for case in cases:
-                run_case(case, args.runs_dir, args.packings, args.workers)
-    results = {c.key: collect(c, args.runs_dir, args.packings, args.mc_points) for c in CASES}
+                run_case(case, args.runs_dir, args.packings, args.workers, records)
+    results = {c.key: collect(c, args.runs_dir, args.packings, args.mc_points, records, stamp) for c in CASES}
+    gone = seed_records.prune(records, {m.name for ms in results.values() for m in ms})
+    if gone:
+        print(f"records of members the page no longer has, deleted: {', '.join(gone)}")
     figure_dir = args.page.parent / FIGURES
     shutil.rmtree(figure_dir, ignore_errors=True)
     body = page_body(results, figure_dir, cost_rows(results))
