@@ -80,13 +80,15 @@ class AnalyticEvaluator(Evaluator):
         return out
 
 
-def measured_files(tmp_path: Path, base: Spec, rolling: float, friction: Optional[float] = None) -> list[str]:
+def measured_files(tmp_path: Path, base: Spec, rolling: float, friction: Optional[float] = None,
+                   seed: int = 999) -> list[str]:
     """Three "measured" tests (σ3 60, 100, 140 kPa) of the analytic truth: the base with rolling
-    resistance ``rolling`` (and sliding friction ``friction`` when given) on another packing."""
+    resistance ``rolling`` (and sliding friction ``friction`` when given) on another packing
+    (``seed``: its noise)."""
     files = []
     contact = {"rolling_friction": rolling or None} | ({} if friction is None else {"friction": friction})
     for s3 in (60e3, 100e3, 140e3):
-        truth = base.model_copy(update={"seed": 999, "contact": base.contact.model_copy(update=contact),
+        truth = base.model_copy(update={"seed": seed, "contact": base.contact.model_copy(update=contact),
             "stages": base.stages.model_copy(update={"isotropic": base.stages.isotropic.model_copy(
                 update={"sigma3": s3})})})
         curve = analytic_curve(truth, noise=0.7)

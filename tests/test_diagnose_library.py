@@ -216,3 +216,41 @@ def test_validation_matrix_has_the_two_height_platen_cases():
         by_label["platen_friction-strong-two-heights"].effects["platen_friction"]
     assert not any(c.effects.get("platen_friction") and not c.heights for c in by_label.values())
     assert by_label["null-a"].heights is None and not by_label["null-a"].base_update
+
+
+def test_the_matrix_counts_truths_inside_the_intervals_and_its_page_reports_the_coverage(tmp_path):
+    """Issue 22 item 1: the matrix records, per correctly named case, how many fitted parameters'
+    true values (the hidden effect's, the base spec's) lie inside their 95 % intervals."""
+    import json
+    from types import SimpleNamespace
+
+    import pandas as pd
+
+    from orchestrator.diagnose import matrix
+    from orchestrator.diagnose.intervals import Interval
+    from orchestrator.diagnose.parameters import Parameter
+
+    base = load_spec(SMOKE)
+    params = {"friction": Parameter("friction", "contact.friction", 0.05, 1.0),
+              "rolling_friction": Parameter("rolling_friction", "contact.rolling_friction", 0.0, 0.2)}
+    case = matrix.Case("rolling-strong", {"rolling_resistance": 0.15})
+    truth = matrix.true_values(base, case.effects, params)
+    assert truth == {"friction": base.contact.friction, "rolling_friction": 0.15}
+    intervals = {"friction": Interval("friction", 0.31, 0.25, 0.36, False, False),
+                 "rolling_friction": Interval("rolling_friction", 0.1, 0.05, 0.12, False, False)}  # misses 0.15
+    result = SimpleNamespace(parameters=params, intervals=SimpleNamespace(intervals=intervals))
+    assert matrix.interval_coverage(result, case, base, True) == (1, 2)
+    assert matrix.interval_coverage(result, case, base, False) == (0, 0)  # a wrong name: not counted
+    out = tmp_path / "m"
+    out.mkdir()
+    row = {"case": "rolling-strong", "kind": "effect", "true": "rolling_resistance=0.15", "excluded": "",
+           "named": "rolling_resistance", "verdict": "effect", "confidence": "high", "outcome": "correct",
+           "intervals_inside": 1, "intervals_fitted": 2, "rms_q_base_kPa": 5.0, "rms_q_final_kPa": 2.0,
+           "q_gap_shrink": 0.6, "rms_q_noise_kPa": 1.0, "runs_started": 10, "diagnose_s": 100.0}
+    pd.DataFrame([row]).to_csv(out / "matrix.csv", index=False)
+    from orchestrator.core import provenance
+
+    stamp = provenance.collect(tmp_path)
+    (out / "provenance.json").write_text(json.dumps({"stamp": stamp.to_dict(), "settings": {}}))
+    page = matrix.docs_page(tmp_path / "page.md", out).read_text()
+    assert "| 1 of 2 |" in page and "inside for 1 of 2 fitted parameters" in page

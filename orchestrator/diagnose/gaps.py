@@ -61,6 +61,7 @@ def gap_means(points: Points, obs: Observation, theta_base: Theta, theta_final: 
     for t, f in zip(thetas, fresh):
         old = points.get(t)
         preds.append(f if old is None else old.merged(f) if f.ok else old)
+        points.keep(t, preds[-1])  # the intervals' surrogate (step 9) uses the better mean too
     out = dict(vectors)
     for name, pred in zip(("base", "final"), preds):
         y = points.mean(pred)

@@ -46,6 +46,7 @@ class Options:
     confirm_seeds: int = 2  # fresh seeds added to the final points before deciding
     max_seeds: int = 10  # a marginal decision may add fresh seeds up to this many per point (0: never)
     gap_seeds: int = 12  # with an effect named, the base and the final model are rerun up to this many seeds for the gaps
+    interval_checks: int = 2  # batches of check runs for the 95 % intervals (uncertainty.py; 0: none)
     top: int = 2
     effects: Optional[Sequence[str]] = None  # None: every usable library entry
     exclude: Sequence[str] = ()

@@ -29,7 +29,8 @@ import pandas as pd
 
 from orchestrator.core import provenance
 from orchestrator.run.process import sigterm_stops_solvers
-from orchestrator.spec.loading import load_spec, rebuild
+from orchestrator.spec.loading import load_spec, rebuild, spec_to_dict
+from orchestrator.diagnose.parameters import get_path
 from orchestrator.diagnose.effects import LIBRARY
 from orchestrator.diagnose.report import write_report
 from orchestrator.diagnose.synth import DEFAULT_SCALE, Noise, synth
@@ -139,6 +140,29 @@ def outcome(case: Case, record: dict) -> str:
     return "wrong"
 
 
+def true_values(case_base: Any, effects: dict[str, float], parameters: dict[str, Any]) -> dict[str, float]:
+    """The truth of each fitted parameter: a hidden effect's value, else the case base spec's value
+    at the parameter's key (the truth runs the base's friction and stiffness)."""
+    hidden = {LIBRARY[e].parameter.name: v for e, v in effects.items()}
+    data = spec_to_dict(case_base)
+    out = {}
+    for name, param in parameters.items():
+        value = hidden.get(name, get_path(data, param.key))
+        if isinstance(value, (int, float)):
+            out[name] = float(value)
+    return out
+
+
+def interval_coverage(result: Any, case: Case, case_base: Any, named_correctly: bool) -> tuple[int, int]:
+    """(inside, fitted): the fitted parameters of a correctly named model (or a null case's base)
+    whose true value lies inside the reported 95 % interval (issue 22 asks ≥ 90 %)."""
+    if not named_correctly or result.intervals is None:
+        return 0, 0
+    truth = true_values(case_base, case.effects, result.parameters)
+    pairs = [(iv, truth[n]) for n, iv in result.intervals.intervals.items() if n in truth]
+    return sum(iv.covers(v) for iv, v in pairs), len(pairs)
+
+
 def run_matrix(spec_path: Path, out: Path, sigma3: list[float], quick: bool = False,
                only: Optional[list[str]] = None, workers: Optional[int] = None,
                truth_scale: float = DEFAULT_SCALE, options: Optional[Options] = None,
@@ -160,6 +184,9 @@ def run_matrix(spec_path: Path, out: Path, sigma3: list[float], quick: bool = Fa
         result = diagnose(case_base, truth["files"], runs, replace(options, exclude=case.exclude, workers=workers))
         record = write_report(result, out / case.label / "diagnosis")
         gaps = record["gaps"]["rms_q"]
+        verdict = outcome(case, record)
+        inside, fitted = interval_coverage(result, case, case_base,
+                                           verdict == "correct" and case.kind != "not in library")
         rows.append({
             "case": case.label, "kind": case.kind,
             "true": ", ".join(f"{k}={v:g}" for k, v in case.effects.items()) or "none",
@@ -169,7 +196,8 @@ def run_matrix(spec_path: Path, out: Path, sigma3: list[float], quick: bool = Fa
             "specimens": case.specimens or specimens,
             "grain_mm": ", ".join(f"{1e3 * p.diameter:g}" for p in case_base.particles.psd),
             "named": ", ".join(record["named_effects"]) or "none",
-            "verdict": record["verdict"], "confidence": record["confidence"], "outcome": outcome(case, record),
+            "verdict": record["verdict"], "confidence": record["confidence"], "outcome": verdict,
+            "intervals_inside": inside, "intervals_fitted": fitted,
             "rms_q_base_kPa": gaps["base"]["all"] / 1e3, "rms_q_final_kPa": gaps["final"]["all"] / 1e3,
             "q_gap_shrink": record["gaps"]["q_gap_shrink_vs_calibrated"] if record["verdict"] == "effect" else 0.0,
             "rms_q_noise_kPa": record["gaps"]["rms_q_noise"] / 1e3,
@@ -209,17 +237,29 @@ def docs_page(page: Path, out: Path) -> Path:
     def num(value: Any, digits: str = ".1f") -> str:
         return "–" if value in ("", None) else format(float(value), digits)
 
+    def cover(row: dict[str, Any]) -> str:
+        fitted = row.get("intervals_fitted")
+        return f"{int(row['intervals_inside'])} of {int(fitted)}" if fitted not in ("", None) and int(fitted) else "–"
+
     body = ["| case | hidden (true) | left out | named | verdict | outcome | RMS q calibrated → extended (kPa) "
-            "| shrink | noise RMS (kPa) | runs started | diagnose (s) |", "|" + " --- |" * 11]
+            "| shrink | noise RMS (kPa) | truths inside 95 % intervals | runs started | diagnose (s) |",
+            "|" + " --- |" * 12]
     for row in table.to_dict("records"):
         named = row["verdict"] == "effect"
         gap = f"{num(row['rms_q_base_kPa'])} → {num(row['rms_q_final_kPa'])}" if named else num(row["rms_q_base_kPa"])
         shrink = f"{100 * float(row['q_gap_shrink']):.0f} %" if named else "–"
         body.append(f"| {row['case']} | {row['true']} | {row['excluded'] or '–'} | {row['named']} | "
                     f"{row['verdict']} ({row['confidence']}) | {row['outcome']} | {gap} | {shrink} | "
-                    f"{num(row['rms_q_noise_kPa'])} | {row['runs_started']} | {num(row['diagnose_s'], '.0f')} |")
+                    f"{num(row['rms_q_noise_kPa'])} | {cover(row)} | {row['runs_started']} | "
+                    f"{num(row['diagnose_s'], '.0f')} |")
+    inside, fitted = (int(pd.to_numeric(table.get(c, pd.Series(dtype=float)), errors="coerce").fillna(0).sum())
+                      for c in ("intervals_inside", "intervals_fitted"))
     body += ["", f"{ok} of {len(table)} cases correct or flagged. Columns: docs/diagnosis.md (the validation "
-             "matrix); every case's report is in the matrix's output folder."]
+             "matrix); every case's report is in the matrix's output folder.", "",
+             f"Coverage of the 95 % intervals: the true value lies inside for {inside} of {fitted} fitted "
+             "parameters of the correctly named cases (issue 22 asks at least 90 %)." if fitted else
+             "Coverage of the 95 % intervals: no case of this matrix recorded it (a matrix run before the "
+             "intervals existed)."]
     settings = [(k, str(v)) for k, v in record.get("settings", {}).items()]
     return provenance.write_page(page, "The diagnosis validation matrix", PAGE_WRITER, body,
                                  provenance.Provenance.from_dict(record["stamp"]), settings)

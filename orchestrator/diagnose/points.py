@@ -108,10 +108,11 @@ class Points:
         """One solver batch (nothing kept)."""
         return self.evaluator.evaluate(thetas, label, seeds, tests)
 
-    def mean_vectors(self, thetas: Sequence[Theta], label: str) -> list[Optional[np.ndarray]]:
+    def mean_vectors(self, thetas: Sequence[Theta], label: str,
+                     seeds: Optional[Sequence[int]] = None) -> list[Optional[np.ndarray]]:
         """One solver batch, every prediction kept; the mean vectors (None: a run failed)."""
         out = []
-        for theta, pred in zip(thetas, self.run(thetas, label)):
+        for theta, pred in zip(thetas, self.run(thetas, label, seeds)):
             self.keep(theta, pred)
             out.append(self.mean(pred) if pred.ok else None)
         return out

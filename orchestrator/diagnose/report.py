@@ -186,6 +186,43 @@ def _figures(d: Diagnosis, out: Path) -> list[dict[str, str]]:
         fig.savefig(out / "feature_residuals.png", dpi=110)
         plt.close(fig)
         figures.append({"file": "feature_residuals.png", "title": "feature residuals in units of their noise"})
+    figures += joint_figures(d, out)
+    return figures
+
+
+def joint_figures(d: Diagnosis, out: Path) -> list[dict[str, str]]:
+    """One figure per correlated pair: Δχ² of the 2-D profile, its 95 % region, the 1-D intervals."""
+    if d.intervals is None or not d.intervals.regions:
+        return []
+    from orchestrator.report.plots import pyplot
+
+    plt = pyplot()
+    figures = []
+    for region in d.intervals.regions:
+        a, b = (d.parameters[n] for n in region.names)
+        va = np.array([a.from_x(float(v)) for v in region.grid_a])
+        vb = np.array([b.from_x(float(v)) for v in region.grid_b])
+        fig, ax = plt.subplots(figsize=(5.5, 4.5))
+        if len(va) > 1 and len(vb) > 1:
+            shown = np.clip(region.delta, 0, 4 * region.threshold)
+            c = ax.contourf(va, vb, shown, levels=12, cmap="viridis_r")
+            fig.colorbar(c, ax=ax, label="Δχ² of the profile (others refitted)")
+            ax.contour(va, vb, region.delta, levels=[region.threshold], colors="w", linewidths=2)
+        ax.plot(a.from_x(region.best[0]), b.from_x(region.best[1]), "r*", ms=12, label="best fit")
+        for name, axis in zip(region.names, ("x", "y")):
+            iv = d.intervals.intervals[name]
+            line = ax.axvline if axis == "x" else ax.axhline
+            for end in (iv.low, iv.high):
+                line(end, color="w", ls="--", lw=0.8)
+        ax.set_xlabel(f"{a.description or a.name} ({a.unit})" if a.unit != "-" else (a.description or a.name))
+        ax.set_ylabel(f"{b.description or b.name} ({b.unit})" if b.unit != "-" else (b.description or b.name))
+        ax.set_title(f"joint 95 % region (white), ρ = {region.rho:+.2f}", fontsize=9)
+        ax.legend(fontsize=8, loc="upper right")
+        name = f"joint_{region.names[0]}_{region.names[1]}.png"
+        fig.tight_layout()
+        fig.savefig(out / name, dpi=110)
+        plt.close(fig)
+        figures.append({"file": name, "title": f"{region.names[0]} against {region.names[1]}: what the data pin down"})
     return figures
 
 
@@ -209,11 +246,14 @@ def write_report(d: Diagnosis, out: Path) -> dict[str, Any]:
     pd.DataFrame(candidates).to_csv(out / "candidates.csv", index=False)
     postprocess = {n: d.theta_final[LIBRARY[n].parameter.name] for n in d.accepted if LIBRARY[n].kind == "transform"}
     fitted = []
+    intervals = d.intervals.intervals if d.intervals is not None else {}
     for name, value in d.theta_final.items():
         param = d.parameters[name]
+        interval = intervals.get(name)
         fitted.append({"name": name, "description": param.description, "unit": param.unit,
                        "start": d.theta_start.get(name), "calibrated": d.theta_base.get(name), "final": value,
-                       "stderr": d.final_stderr.get(name), "prior": [param.lo, param.hi]})
+                       "stderr": d.final_stderr.get(name), "prior": [param.lo, param.hi],
+                       "interval": None if interval is None else {**interval.record(), "text": interval.text(param.unit)}})
     record = {
         "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "verdict": d.verdict, "confidence": d.confidence,
         "message": d.message, "named_effects": d.accepted, "indistinguishable": d.indistinguishable,
@@ -221,6 +261,8 @@ def write_report(d: Diagnosis, out: Path) -> dict[str, Any]:
         "sigma3": [b.sigma3 for b in d.layout.blocks], "fitted": fitted, "postprocess": postprocess,
         "gaps": gaps, "candidates": candidates, "pair": d.pair, "features": features, "specs": specs,
         "runs": d.runs, "figures": figures,
+        "intervals": None if d.intervals is None else d.intervals.record(d.parameters),
+        "holdout": None if d.holdout is None else d.holdout.record(),
         "noise": {"n_eff_total": d.n_eff, "n_features": d.noise.n_features, "n_seeds": d.noise.n_seeds,
                   "rho": {f"{d.layout.blocks[b].label}/{k}": v for (b, k), v in d.noise.rho.items()},
                   "n_eff": {f"{d.layout.blocks[b].label}/{k}": v for (b, k), v in d.noise.n_eff.items()},
@@ -248,7 +290,15 @@ def cli_lines(record: dict[str, Any]) -> list[str]:
                 if record["verdict"] == "effect" else "")]
     for row in record["fitted"]:
         se = f" ± {row['stderr']:.3g}" if row.get("stderr") is not None else ""
-        lines.append(f"  {row['name']} = {row['final']:.4g}{se} {row['unit']} (start {row['start'] if row['start'] is not None else '–'})")
+        interval = f", 95 % interval {row['interval']['text']}" if row.get("interval") else ""
+        lines.append(f"  {row['name']} = {row['final']:.4g}{se} {row['unit']}{interval} "
+                     f"(start {row['start'] if row['start'] is not None else '–'})")
+    for region in (record.get("intervals") or {}).get("regions", []):
+        lines.append(f"  trade-off: {region['words']}")
+    if record.get("holdout"):
+        h = record["holdout"]
+        lines.append(f"  left-out test {', '.join(h['tests'])} (refitted without it): RMS q {h['rms_q']['final'] / 1e3:.3g} kPa "
+                     f"extended against {h['rms_q']['base'] / 1e3:.3g} kPa base")
     for c in record["candidates"]:
         lines.append(f"  candidate {c['effect']}: {c['status']}" + (f" ({c['reasons']})" if c.get("reasons") else ""))
     r = record["runs"]

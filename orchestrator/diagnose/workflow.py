@@ -23,6 +23,11 @@
 8. :mod:`.gaps`: with an effect named, the calibrated base and the final model rerun up to
    ``Options.gap_seeds`` seeds, so that the gaps compare the measured curves with the models'
    expected curves, not with a few seeds' luck.
+9. :mod:`.uncertainty`: the final model's 95 % intervals from a χ² profile through a surrogate
+   of every run made (plus up to two batches of 2p + 1 check runs) and the joint region of a
+   correlated pair.
+10. :mod:`.holdout`: the highest σ3 predicted by the base and the final model refitted without
+   it (2 K runs); an effect that does not predict it better loses its high confidence.
 
 Every run goes through one :class:`.runs.Evaluator` (``Evaluator`` here: a test replaces it by a
 stand-in) and :class:`.points.Points`.
@@ -42,13 +47,16 @@ from orchestrator.diagnose.baseline import Baseline, observe, run_first_batch
 from orchestrator.diagnose.calibration import Calibration, calibrate
 from orchestrator.diagnose.decision import Decisions, decide_candidates
 from orchestrator.diagnose.gaps import Gaps, measure_gaps
+from orchestrator.diagnose.holdout import Holdout, judged, predict_left_out
 from orchestrator.diagnose.inputs import Inputs, Options, check_specs, prepare
+from orchestrator.diagnose.intervals import Intervals
 from orchestrator.diagnose.noise import NoiseModel
 from orchestrator.diagnose.observation import Layout
 from orchestrator.diagnose.parameters import Parameter
 from orchestrator.diagnose.probes import Candidate, Ranking, probe_and_rank
 from orchestrator.diagnose.refit import refit
 from orchestrator.diagnose.runs import Evaluator, Prediction, Theta
+from orchestrator.diagnose.uncertainty import final_intervals
 from orchestrator.diagnose.verdict import Final, Verdict, final_model, judge
 from orchestrator.spec.model import Spec
 from orchestrator.run.rundir import RunDir
@@ -85,6 +93,8 @@ class Diagnosis:
     final_stderr: dict[str, float] = field(default_factory=dict)
     pair: Optional[dict[str, Any]] = None
     gap_noise: Optional[NoiseModel] = None  # the noise model of the gaps' K (gap_seeds), when rerun
+    intervals: Optional[Intervals] = None  # the final model's 95 % intervals (profile of χ²)
+    holdout: Optional[Holdout] = None  # the highest σ3 predicted by base and final refitted without it
 
     @property
     def noise_of_gaps(self) -> NoiseModel:
@@ -113,8 +123,12 @@ def diagnose(base: Spec, measured_paths: Sequence[str | Path], runs_root: Path,
     final = final_model(inputs, baseline, calibration, ranking, decisions)
     verdict = judge(inputs, decisions, final, ranking)
     gaps = measure_gaps(inputs, baseline, calibration, decisions.evidence, final, verdict.verdict == "effect")
+    intervals = final_intervals(inputs, baseline, decisions, final)
+    holdout = predict_left_out(inputs, baseline, calibration, decisions, final, verdict)
+    verdict = judged(verdict, holdout)
     runs = run_record(inputs, evaluator, baseline, decisions, gaps, time.perf_counter() - t_start)
-    return assemble(inputs, baseline, calibration, ranking, decisions, final, verdict, gaps, runs)
+    return assemble(inputs, baseline, calibration, ranking, decisions, final, verdict, gaps, runs, intervals,
+                    holdout)
 
 
 def run_record(inputs: Inputs, evaluator: Evaluator, baseline: Baseline, decisions: Decisions, gaps: Gaps,
@@ -136,7 +150,8 @@ def run_record(inputs: Inputs, evaluator: Evaluator, baseline: Baseline, decisio
 
 
 def assemble(inputs: Inputs, baseline: Baseline, calibration: Calibration, ranking: Ranking, decisions: Decisions,
-             final: Final, verdict: Verdict, gaps: Gaps, runs: dict[str, Any]) -> Diagnosis:
+             final: Final, verdict: Verdict, gaps: Gaps, runs: dict[str, Any],
+             intervals: Optional[Intervals] = None, holdout: Optional[Holdout] = None) -> Diagnosis:
     """The :class:`Diagnosis` of the steps' results."""
     evidence, obs = decisions.evidence, baseline.obs
     chi2 = {"start": float(np.sum(evidence.noise.whiten(baseline.y_start, obs.y_meas) ** 2)),
@@ -146,7 +161,7 @@ def assemble(inputs: Inputs, baseline: Baseline, calibration: Calibration, ranki
                      {"start": baseline.first.start, "base": gaps.base, "final": gaps.final}, gaps.vectors, chi2,
                      ranking.candidates, inputs.skipped, verdict.named, verdict.verdict, verdict.message,
                      verdict.confidence, decisions.indistinct, runs, final.stderr,
-                     final.pair.record() if final.pair is not None else None, gaps.noise)
+                     final.pair.record() if final.pair is not None else None, gaps.noise, intervals, holdout)
 
 
 def _slowest(predictions: Sequence[Prediction]) -> float:
