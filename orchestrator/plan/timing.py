@@ -127,7 +127,9 @@ def schedule(spec: Spec, grains: Grains, geo: Geometry, strain_rate: float, dt: 
                         {"direction": 1, "chunks": rest}]
         shear_chunks = first + back + rest
     output_steps = chunks(shear.output_interval / (strain_rate * dt)) * control
-    early_output_steps = min(output_steps, chunks(EARLY_STRAIN / EARLY_ROWS / (strain_rate * dt)) * control)
+    early_output_steps = output_steps  # EARLY_ROWS 0: no dense rows (bench/validate_initial_modulus.py's cost)
+    if EARLY_ROWS > 0:
+        early_output_steps = min(output_steps, chunks(EARLY_STRAIN / EARLY_ROWS / (strain_rate * dt)) * control)
     early_chunks = 0
     if early_output_steps < output_steps:
         early_chunks = min(shear_phases[0]["chunks"], EARLY_ROWS * early_output_steps // control)
