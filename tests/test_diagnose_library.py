@@ -234,12 +234,18 @@ def test_the_matrix_counts_truths_inside_the_intervals_and_its_page_reports_the_
     params = {"friction": Parameter("friction", "contact.friction", 0.05, 1.0),
               "rolling_friction": Parameter("rolling_friction", "contact.rolling_friction", 0.0, 0.2)}
     case = matrix.Case("rolling-strong", {"rolling_resistance": 0.15})
+
+    def result_of(intervals):
+        return SimpleNamespace(parameters=params, intervals=SimpleNamespace(intervals=intervals))
+
     truth = matrix.true_values(base, case.effects, params)
     assert truth == {"friction": base.contact.friction, "rolling_friction": 0.15}
     intervals = {"friction": Interval("friction", 0.31, 0.25, 0.36, False, False),
                  "rolling_friction": Interval("rolling_friction", 0.1, 0.05, 0.12, False, False)}  # misses 0.15
-    result = SimpleNamespace(parameters=params, intervals=SimpleNamespace(intervals=intervals))
-    assert matrix.interval_coverage(result, case, base, True) == (1, 2)
+    assert matrix.interval_coverage(result_of(intervals), case, base, True) == (0, 1)
+    intervals["rolling_friction"] = Interval("rolling_friction", 0.14, 0.1, 0.2, False, False)
+    result = result_of(intervals)
+    assert matrix.interval_coverage(result, case, base, True) == (1, 1)  # the hidden effect's parameter only
     assert matrix.interval_coverage(result, case, base, False) == (0, 0)  # a wrong name: not counted
     out = tmp_path / "m"
     out.mkdir()
@@ -253,4 +259,4 @@ def test_the_matrix_counts_truths_inside_the_intervals_and_its_page_reports_the_
     stamp = provenance.collect(tmp_path)
     (out / "provenance.json").write_text(json.dumps({"stamp": stamp.to_dict(), "settings": {}}))
     page = matrix.docs_page(tmp_path / "page.md", out).read_text()
-    assert "| 1 of 2 |" in page and "inside for 1 of 2 fitted parameters" in page
+    assert "| 1 of 2 |" in page and "inside for 1 of 2 hidden-effect parameters" in page

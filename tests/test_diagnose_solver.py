@@ -52,6 +52,15 @@ def _synth_and_diagnose(tmp_path, runs_root, effect):
     return out, record
 
 
+def _interval(record, name):
+    """(low, high) of a fitted parameter's 95 % interval, which holds the fitted value."""
+    row = next(r for r in record["fitted"] if r["name"] == name)
+    interval = row["interval"]
+    print(f"{name} = {row['final']:.4g}, 95 % interval [{interval['low']:.4g}, {interval['high']:.4g}]")
+    assert interval["low"] <= row["final"] <= interval["high"]
+    return interval["low"], interval["high"]
+
+
 def test_hidden_rolling_resistance_is_named_and_the_gap_shrinks(tmp_path, runs_root):
     out, record = _synth_and_diagnose(tmp_path, runs_root, "rolling_resistance=0.15")
     assert record["verdict"] == "effect" and record["named_effects"] == ["rolling_resistance"]
@@ -66,6 +75,18 @@ def test_hidden_rolling_resistance_is_named_and_the_gap_shrinks(tmp_path, runs_r
     html = (out / "report.html").read_text()
     assert "rolling resistance" in html and "curves_synth_060kPa.png" in html
     assert record["runs"]["started"] > 0
+    # issue 22: both parameters of the friction-rolling valley come back inside their 95 % intervals
+    # (the truth: the smoke spec's friction, rolling friction 0.15; measured friction 0.317 in
+    # [0.252, 0.724], rolling friction 0.105 in [0.042, ≥ 0.2]), the trade-off is stated, and
+    # the 140 kPa test, left out of a refit of both models, is predicted closer by the extended one
+    low, high = _interval(record, "friction")
+    assert low <= load_spec(SMOKE).contact.friction <= high
+    low, high = _interval(record, "rolling_friction")
+    assert low <= 0.15 <= high
+    assert record["intervals"]["checks"] > 0
+    assert [r["names"] for r in record["intervals"]["regions"]] == [["friction", "rolling_friction"]]
+    holdout = record["holdout"]
+    assert holdout["tests"] == ["synth_140kPa"] and holdout["rms_q"]["final"] < holdout["rms_q"]["base"]
 
 
 def test_no_hidden_effect_needs_none(tmp_path, runs_root):
@@ -74,3 +95,6 @@ def test_no_hidden_effect_needs_none(tmp_path, runs_root):
     assert not (out / "extended.yaml").exists()
     assert all(c["status"] != "accepted" for c in record["candidates"])
     assert record["runs"]["reused"] > 0  # the base runs of the first case were reused
+    _interval(record, "friction")  # (the truth's sample has twice the grains: its strength is not the
+    # smoke sample's at the same friction, so the base's fitted friction need not hold 0.3)
+    assert record["holdout"] is None  # no effect named: nothing to predict

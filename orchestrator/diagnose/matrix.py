@@ -154,12 +154,16 @@ def true_values(case_base: Any, effects: dict[str, float], parameters: dict[str,
 
 
 def interval_coverage(result: Any, case: Case, case_base: Any, named_correctly: bool) -> tuple[int, int]:
-    """(inside, fitted): the fitted parameters of a correctly named model (or a null case's base)
-    whose true value lies inside the reported 95 % interval (issue 22 asks ≥ 90 %)."""
+    """(inside, fitted): the hidden effects' parameters of a correctly named model whose true value
+    lies inside the reported 95 % interval (issue 22 asks ≥ 90 %). The base parameters are not
+    counted: the truth runs on a sample of twice the grains, whose strength at the base's friction
+    is not the model sample's (the size effect the resolution discrepancy estimates), so the
+    friction that fits the model sample best is not the truth's."""
     if not named_correctly or result.intervals is None:
         return 0, 0
+    hidden = {LIBRARY[e].parameter.name for e in case.effects}
     truth = true_values(case_base, case.effects, result.parameters)
-    pairs = [(iv, truth[n]) for n, iv in result.intervals.intervals.items() if n in truth]
+    pairs = [(iv, truth[n]) for n, iv in result.intervals.intervals.items() if n in truth and n in hidden]
     return sum(iv.covers(v) for iv, v in pairs), len(pairs)
 
 
@@ -256,8 +260,9 @@ def docs_page(page: Path, out: Path) -> Path:
                       for c in ("intervals_inside", "intervals_fitted"))
     body += ["", f"{ok} of {len(table)} cases correct or flagged. Columns: docs/diagnosis.md (the validation "
              "matrix); every case's report is in the matrix's output folder.", "",
-             f"Coverage of the 95 % intervals: the true value lies inside for {inside} of {fitted} fitted "
-             "parameters of the correctly named cases (issue 22 asks at least 90 %)." if fitted else
+             f"Coverage of the 95 % intervals: the true value lies inside for {inside} of {fitted} hidden-effect "
+             "parameters of the correctly named cases (issue 22 asks at least 90 %; the base parameters are "
+             "not counted: the truth's larger sample is stronger at the same friction)." if fitted else
              "Coverage of the 95 % intervals: no case of this matrix recorded it (a matrix run before the "
              "intervals existed)."]
     settings = [(k, str(v)) for k, v in record.get("settings", {}).items()]
