@@ -26,6 +26,8 @@ from pathlib import Path
 from typing import Any, Optional
 from unittest import mock
 
+import numpy as np
+
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
@@ -51,6 +53,7 @@ CONFIGS: tuple[tuple[str, tuple[str, ...]], ...] = (
 )
 VARIANTS = ("dense", "sparse")  # as shipped; without the dense first rows
 MIN_FIT_ROWS = 8  # issue 21: E_i from at least this many rows
+OVERSHOOT = 0.05  # σr this far above its start of shear before half the peak: the boundary lags
 HARDENING_END = 0.95  # a run is hardening when q at the end is at least this share of the peak
 
 
@@ -66,6 +69,7 @@ class Measured:
     shear_rows: int
     bytes_written: int
     error: str = ""
+    sigma_r_overshoot: float = float("nan")  # σr above its start of shear, most, before q reaches half its peak
 
     @property
     def ratio(self) -> float:
@@ -84,15 +88,27 @@ def measure(label: str, run: Optional[RunDir], engine: str, error: str = "") -> 
         return Measured(label, engine, None, {}, float("nan"), 0, 0, error)
     status = run.read_status()
     summary = run.summary_metrics() if (run.path / "summary.json").exists() else {}
-    rows = 0
+    rows, overshoot = 0, float("nan")
     results = run.path / "results.csv"
     if results.exists():
         import pandas as pd
 
-        rows = int((pd.read_csv(results, usecols=["stage"])["stage"] == "shear").sum())
+        shear = pd.read_csv(results, usecols=["stage", "q", "sigma_r"]).query("stage == 'shear'")
+        rows = len(shear)
+        overshoot = early_overshoot(shear["q"].to_numpy(float), shear["sigma_r"].to_numpy(float))
     size = sum(f.stat().st_size for f in run.path.rglob("*") if f.is_file())
     return Measured(label, engine, run.path, summary, float(status.get("solver_seconds") or float("nan")), rows, size,
-                    error or ("" if status.get("state") == "finished" else str(status.get("reason"))))
+                    error or ("" if status.get("state") == "finished" else str(status.get("reason"))), overshoot)
+
+
+def early_overshoot(q: "np.ndarray", sigma_r: "np.ndarray") -> float:
+    """How far σr rose above its value at the start of shear, at most, over the rows before q first
+    reaches half its peak: a lateral servo that lags the first rows (or a Lamé wall's elastic
+    response) confines them, and E_i then measures a stiffer response than under a constant σ3."""
+    if len(q) < 2 or not sigma_r[0]:
+        return float("nan")
+    half = int(np.argmax(q >= 0.5 * np.nanmax(q)))
+    return float(np.nanmax(sigma_r[: max(half, 1) + 1]) / sigma_r[0] - 1)
 
 
 def run_variant(config: str, engine: str, variant: str, runs_dir: Path, reuse: bool) -> Measured:
@@ -126,19 +142,20 @@ def _ratio(a: float, b: float) -> str:
 
 
 def modulus_rows(runs: list[Measured]) -> list[str]:
-    lines = ["| run | engine | E_i (MPa) | E50 (MPa) | E_i / E50 | fit rows | fit εa range (%) | hardening | "
-             "E_i ≥ E50 |", "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    lines = ["| run | engine | E_i (MPa) | E50 (MPa) | E_i / E50 | fit rows | fit εa range (%) | σr overshoot (%) | "
+             "hardening | E_i ≥ E50 |", "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for m in runs:
         if m.error:
-            lines.append(f"| {m.label} | {m.engine} | failed: {m.error} | | | | | | |")
+            lines.append(f"| {m.label} | {m.engine} | failed: {m.error} | | | | | | | |")
             continue
         s = m.summary
         lo, hi = s.get("initial_fit_eps_a_min"), s.get("initial_fit_eps_a_max")
+        lo = 0.0 if isinstance(lo, float) and abs(lo) < 1e-12 else lo  # εa = 0 up to rounding
         span = f"{fmt(lo, 100)}–{fmt(hi, 100)}" if lo is not None else f"up to {fmt(hi, 100)}"
         ok = "yes" if m.ratio >= 1 else ("no" if math.isfinite(m.ratio) else "n/a")
         lines.append(f"| {m.label} | {m.engine} | {fmt(s.get('youngs_modulus_initial'), 1e-6)} | "
                      f"{fmt(s.get('youngs_modulus_e50'), 1e-6)} | {fmt(m.ratio)} | {s.get('initial_fit_points', 'n/a')} | "
-                     f"{span} | {'yes' if m.hardening else 'no'} | {ok} |")
+                     f"{span} | {fmt(m.sigma_r_overshoot, 100, 2)} | {'yes' if m.hardening else 'no'} | {ok} |")
     return lines
 
 
@@ -159,6 +176,8 @@ def page_body(pairs: list[tuple[Measured, Measured]], seeds: list[Measured]) -> 
     ok = [m for m in dense + seeds if not m.error]
     below = [m for m in ok if m.hardening and not m.ratio >= 1]
     few = [m for m in ok if int(m.summary.get("initial_fit_points") or 0) < MIN_FIT_ROWS]
+    lagging = [m for m in ok if m.sigma_r_overshoot > OVERSHOOT]
+    lag_text = ", ".join(f"{m.label}: +{100 * m.sigma_r_overshoot:.0f} %, E_i/E50 {fmt(m.ratio)}" for m in lagging)
     times = [d.solver_seconds / s.solver_seconds for d, s in pairs
              if not (d.error or s.error) and s.solver_seconds > 0]
     lines = [
@@ -172,6 +191,10 @@ def page_body(pairs: list[tuple[Measured, Measured]], seeds: list[Measured]) -> 
         + (f" ({', '.join(m.label for m in below)})" if below else ""),
         f"- runs whose E_i has fewer than {MIN_FIT_ROWS} rows (the summary warns): {len(few)} of {len(ok)}"
         + (f" ({', '.join(m.label for m in few)})" if few else ""),
+        f"- runs whose σr rose more than {OVERSHOOT:.0%} above its start of shear before q reached half its peak: "
+        f"{len(lagging)} of {len(ok)}" + (f" ({lag_text}): E_i there is measured under a confinement that grows "
+                                        "over the first rows (a lateral servo that lags, or a Lamé wall's elastic "
+                                        "response), not under a constant σ3" if lagging else ""),
         f"- cost of the dense rows, solver time dense / sparse: median {_median(times)} over {len(times)} runs "
         f"(range {min(times, default=float('nan')):.3f}–{max(times, default=float('nan')):.3f})",
         "",
