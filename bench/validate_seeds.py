@@ -228,9 +228,11 @@ def collect(case: Case, runs_dir: Path, packings: int, mc_points: int, records: 
                 elif result.state == "finished" and (path / RESULTS).exists():
                     result.table = run.results()
                     kept = seed_records.read(records, path.name, digest)
-                    result.figures = kept[0] if kept else member_figures(run, result.table, mc_points)
-                    seed_records.write(records, path.name, digest, result.figures, result.table, stamp)
-                    result.recorded = seed_records.read(records, path.name, digest)[2]
+                    if kept is None:  # a run finished since the last page: record it (once)
+                        seed_records.write(records, path.name, digest, member_figures(run, result.table, mc_points),
+                                           result.table, stamp)
+                        kept = seed_records.read(records, path.name, digest)
+                    result.figures, result.recorded = kept[0], kept[2]
             if not result.figures and (kept := seed_records.read(records, path.name, digest)):
                 result.figures, result.table, result.recorded = kept
                 result.state = "finished (record)"
