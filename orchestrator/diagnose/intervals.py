@@ -40,6 +40,9 @@ from orchestrator.diagnose.parameters import Parameter
 LEVEL = 0.95
 CORRELATED = 0.8  # |ρ| beyond which a pair's joint region is shown (issue 22)
 GRID_2D = 15  # per axis of a joint region
+#: a σ3 trend of the valley's rows counts when they change by this share over the σ3 tested
+#: (weaker trends flipped sign between two diagnoses of the same case)
+TREND = 0.25
 #: a profile point is outside only when its Δχ² exceeds the threshold by this many of its own
 #: standard deviations (one-sided 95 %)
 SURE = 1.645
@@ -494,8 +497,13 @@ def separating_measurement(layout: Any, A2: np.ndarray, soft: np.ndarray) -> str
         for k, rows in groups.items():
             b = int(k.split(":")[0])
             per_block[layout.blocks[b].sigma3] = per_block.get(layout.blocks[b].sigma3, 0.0) + scores[k]
-        trend = np.polyfit(np.log(sig), [per_block[s] for s in sig], 1)[0] if len(sig) >= 2 else 0.0
-        if trend > 0:
+        values = [per_block[s] for s in sig]
+        trend = np.polyfit(np.log(sig), values, 1)[0]
+        change = abs(trend) * math.log(sig[-1] / sig[0]) / max(float(np.mean(values)), 1e-300)
+        if change < TREND:
+            parts.append(f"and they change little with σ3 (by {100 * change:.0f} % over the σ3 tested), so another σ3 "
+                         f"would separate them little")
+        elif trend > 0:
             parts.append(f"and they grow with σ3: a test at a σ3 above {max(sig) / 1e3:.4g} kPa would separate them "
                          f"best")
         elif trend < 0:
