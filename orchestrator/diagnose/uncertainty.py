@@ -87,7 +87,10 @@ def final_intervals(inputs: Inputs, baseline: Baseline, decisions: Decisions, fi
 
     intervals, checks = draw(), 0
     seeds = list(baseline.points.evaluator.seeds)[:CHECK_SEEDS]
-    for round_ in range(inputs.options.interval_checks):
+    # the check batches follow a valley between an effect and the base parameters; the base alone
+    # (no effect named) keeps the intervals of its calibration's runs
+    rounds = inputs.options.interval_checks if len(names) > len(space.names) else 0
+    for round_ in range(rounds):
         xs = (intervals.design_points(2 * len(names) + 1, seed=inputs.base.seed) if round_ == 0
               else intervals.check_points())
         thetas = new_points(baseline, names, xs)
