@@ -219,8 +219,8 @@ def test_validation_matrix_has_the_two_height_platen_cases():
 
 
 def test_the_matrix_counts_truths_inside_the_intervals_and_its_page_reports_the_coverage(tmp_path):
-    """Issue 22 item 1: the matrix records, per correctly named case, how many fitted parameters'
-    true values (the hidden effect's, the base spec's) lie inside their 95 % intervals."""
+    """Issue 22 item 1: the matrix records, per correctly named case, how many of the hidden effect's
+    parameters have their true value inside their 95 % intervals (the base's friction is not counted)."""
     import json
     from types import SimpleNamespace
 
@@ -230,7 +230,6 @@ def test_the_matrix_counts_truths_inside_the_intervals_and_its_page_reports_the_
     from orchestrator.diagnose.intervals import Interval
     from orchestrator.diagnose.parameters import Parameter
 
-    base = load_spec(SMOKE)
     params = {"friction": Parameter("friction", "contact.friction", 0.05, 1.0),
               "rolling_friction": Parameter("rolling_friction", "contact.rolling_friction", 0.0, 0.2)}
     case = matrix.Case("rolling-strong", {"rolling_resistance": 0.15})
@@ -238,15 +237,13 @@ def test_the_matrix_counts_truths_inside_the_intervals_and_its_page_reports_the_
     def result_of(intervals):
         return SimpleNamespace(parameters=params, intervals=SimpleNamespace(intervals=intervals))
 
-    truth = matrix.true_values(base, case.effects, params)
-    assert truth == {"friction": base.contact.friction, "rolling_friction": 0.15}
     intervals = {"friction": Interval("friction", 0.31, 0.25, 0.36, False, False),
                  "rolling_friction": Interval("rolling_friction", 0.1, 0.05, 0.12, False, False)}  # misses 0.15
-    assert matrix.interval_coverage(result_of(intervals), case, base, True) == (0, 1)
+    assert matrix.interval_coverage(result_of(intervals), case, True) == (0, 1)
     intervals["rolling_friction"] = Interval("rolling_friction", 0.14, 0.1, 0.2, False, False)
     result = result_of(intervals)
-    assert matrix.interval_coverage(result, case, base, True) == (1, 1)  # the hidden effect's parameter only
-    assert matrix.interval_coverage(result, case, base, False) == (0, 0)  # a wrong name: not counted
+    assert matrix.interval_coverage(result, case, True) == (1, 1)  # the hidden effect's parameter only
+    assert matrix.interval_coverage(result, case, False) == (0, 0)  # a wrong name: not counted
     out = tmp_path / "m"
     out.mkdir()
     row = {"case": "rolling-strong", "kind": "effect", "true": "rolling_resistance=0.15", "excluded": "",

@@ -11,7 +11,7 @@ curves and gaps of the report use these. :func:`rms_gap` is the RMS of model −
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional
+from typing import Optional, Sequence
 
 import numpy as np
 
@@ -38,11 +38,17 @@ class Gaps:
     k: int
 
 
-def rms_gap(layout: Layout, y: np.ndarray, y_meas: np.ndarray, kind: str = "q") -> dict[str, float]:
-    """RMS of model − measured over the curve rows of one kind, per block and overall."""
+def rms_gap(layout: Layout, y: np.ndarray, y_meas: np.ndarray, kind: str = "q",
+            blocks: Optional[Sequence[int]] = None) -> dict[str, float]:
+    """RMS of model − measured over the curve rows of one kind, per block and overall ("all"),
+    over every block or only ``blocks``."""
     out = {}
-    all_rows = layout.mask(kind=kind)
-    for b, block in enumerate(layout.blocks):
+    chosen = range(len(layout.blocks)) if blocks is None else blocks
+    all_rows = np.zeros(layout.n, dtype=bool)
+    for b in chosen:
+        all_rows |= layout.mask(block=b, kind=kind)
+    for b in chosen:
+        block = layout.blocks[b]
         m = layout.mask(block=b, kind=kind)
         if m.any():
             out[block.label] = float(np.sqrt(np.nanmean((y[m] - y_meas[m]) ** 2)))

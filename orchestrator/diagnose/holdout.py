@@ -22,6 +22,7 @@ from orchestrator.diagnose.baseline import Baseline
 from orchestrator.diagnose.calibration import Calibration
 from orchestrator.diagnose.decision import Decisions
 from orchestrator.diagnose.fit import solve_step
+from orchestrator.diagnose.gaps import rms_gap
 from orchestrator.diagnose.inputs import Inputs
 from orchestrator.diagnose.runs import Theta
 from orchestrator.diagnose.uncertainty import final_bounds
@@ -54,7 +55,7 @@ class Holdout:
                 "seeds": self.seeds, "final_better": self.better}
 
 
-def left_out_blocks(inputs: Inputs, baseline: Baseline) -> Optional[list[int]]:
+def left_out_blocks(baseline: Baseline) -> Optional[list[int]]:
     """The blocks of the highest σ3 (every height), when there are at least MIN_PRESSURES pressures."""
     blocks = baseline.obs.layout.blocks
     pressures = sorted({b.sigma3 for b in blocks})
@@ -69,7 +70,7 @@ def predict_left_out(inputs: Inputs, baseline: Baseline, calibration: Calibratio
     named, fewer than three pressures, or a run failed)."""
     if verdict.verdict != "effect":
         return None
-    left = left_out_blocks(inputs, baseline)
+    left = left_out_blocks(baseline)
     if not left:
         return None
     obs, noise, points = baseline.obs, decisions.evidence.noise, baseline.points
@@ -91,16 +92,11 @@ def predict_left_out(inputs: Inputs, baseline: Baseline, calibration: Calibratio
         return None
     rms_q, rms_ev = {}, {}
     for label, pred in zip(("base", "final"), preds):
-        q_err, ev_err = [], []
-        for i, b in enumerate(left):
-            block_rows = layout.mask(block=b)
-            y = np.nanmean([layout.block_vector(b, c) for c in pred.curves[i]], axis=0)
-            for kind, out in (("q", q_err), ("eps_v", ev_err)):
-                m = layout.mask(block=b, kind=kind)[block_rows]
-                if m.any():
-                    out.extend((y[m] - y_meas[block_rows][m]).tolist())
-        rms_q[label] = float(np.sqrt(np.nanmean(np.square(q_err)))) if q_err else float("nan")
-        rms_ev[label] = float(np.sqrt(np.nanmean(np.square(ev_err)))) if ev_err else float("nan")
+        y = np.full(layout.n, np.nan)  # the left-out blocks' mean over the seeds, nothing elsewhere
+        for curves, b in zip(pred.curves, left):
+            y[layout.mask(block=b)] = np.nanmean([layout.block_vector(b, c) for c in curves], axis=0)
+        rms_q[label] = rms_gap(layout, y, y_meas, "q", left)["all"]
+        rms_ev[label] = rms_gap(layout, y, y_meas, "eps_v", left)["all"]
     return Holdout([layout.blocks[b].label for b in left], layout.blocks[left[0]].sigma3, thetas[0], thetas[1],
                    rms_q, rms_ev, k)
 

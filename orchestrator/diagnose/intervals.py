@@ -47,8 +47,9 @@ TREND = 0.25
 #: standard deviations (one-sided 95 %)
 SURE = 1.645
 #: the pull of the surrogate's curvature towards 0, in the units of RIDGE: as strong as the slope's,
-#: since curvature read off runs of a few seeds is mostly their noise (measured on the stand-in
-#: cases of tests/test_diagnose_intervals.py: 16 of 18 truths inside at 0.5, 14-15 at 0.001-0.15)
+#: since curvature read off runs of a few seeds is mostly their noise (measured on the six stand-in
+#: cases of tests/test_diagnose_intervals.py with the current check batches: 17 of 18 truths
+#: inside at 0.5, 18 at 0.15, 15 at 0.001; six cases are too few to tune it finer)
 CURVATURE_RIDGE = 0.5
 KERNEL = 1 / 3  # the surrogate's kernel scale, in units of the fit's trust region
 DESIGN_SPAN = 0.15  # internal units: 15 % of a linear prior range, ln(1.16) of a log one
@@ -75,6 +76,7 @@ class Surrogate:
         self.seeds = np.ones(len(self.X)) if seeds is None else np.maximum(1.0, np.asarray(seeds, dtype=float))
         p = self.X.shape[1]
         self.pairs = [(i, j) for i in range(p) for j in range(i, p)]
+        self._last: Optional[tuple[bytes, tuple[LocalModel, float, np.ndarray]]] = None
 
     def model(self, x: np.ndarray) -> LocalModel:
         """The local linear model at ``x`` (intercept: ŷ(x), slope: its sensitivities there)."""
@@ -87,8 +89,11 @@ class Surrogate:
     def fit(self, x: np.ndarray) -> tuple[LocalModel, float, np.ndarray]:
         """The local model at ``x`` and the variance factor of its intercept, Σ_k a_k² / K_k: ŷ(x) =
         Σ_k a_k y_k + prior terms, y_k the mean of K_k seeds, so the DEM noise of one seed, σ², gives
-        ŷ a variance σ² Σ_k a_k² / K_k."""
+        ŷ a variance σ² Σ_k a_k² / K_k. The last point's fit is kept: a profile step asks for the
+        model, the χ² and the weights at the same point."""
         x = np.asarray(x, dtype=float)
+        if self._last is not None and self._last[0] == x.tobytes():
+            return self._last[1]
         dX = (self.X - x) / self.scale  # in kernel units
         d2 = np.sum(dX ** 2, axis=1)
         sw = np.sqrt(np.exp(-0.5 * (d2 - d2.min())))[:, None]
@@ -104,8 +109,10 @@ class Surrogate:
         inv = np.linalg.pinv(M)
         coef = inv @ np.vstack([T, targets])
         a = inv[0, :len(dX)] * sw[:, 0]
-        model = LocalModel(x, coef[0], (coef[1:p + 1] / self.scale[:, None]).T)
-        return model, float(np.sum(a**2 / self.seeds)), a
+        model = LocalModel(x.copy(), coef[0], (coef[1:p + 1] / self.scale[:, None]).T)
+        result = (model, float(np.sum(a**2 / self.seeds)), a)
+        self._last = (x.tobytes(), result)
+        return result
 
     def predict(self, x: np.ndarray) -> np.ndarray:
         return self.model(x).y0
@@ -184,7 +191,7 @@ class Intervals:
         from scipy.stats import qmc
 
         lo, hi = self.profile.lo, self.profile.hi
-        half = np.array([max(DESIGN_SPAN, 2 * (e.high - e.low) / 2) for e in self.ends.values()])
+        half = np.array([max(DESIGN_SPAN, e.high - e.low) for e in self.ends.values()])  # twice the half-width
         a, b = np.maximum(lo, self.x_min - half), np.minimum(hi, self.x_min + half)
         u = qmc.LatinHypercube(d=len(half), seed=seed).random(n)
         return [a + row * (b - a) for row in u]
@@ -356,9 +363,8 @@ def covariance(model: LocalModel, weight: np.ndarray) -> np.ndarray:
     return np.linalg.pinv(A.T @ A)
 
 
-def correlation(model: LocalModel, weight: np.ndarray) -> np.ndarray:
-    """ρ of the local linear model's covariance (internal coordinates)."""
-    cov = covariance(model, weight)
+def correlation(cov: np.ndarray) -> np.ndarray:
+    """ρ of a covariance matrix."""
     sd = np.sqrt(np.clip(np.diag(cov), 1e-300, None))
     return np.clip(cov / np.outer(sd, sd), -1.0, 1.0)
 
@@ -382,7 +388,9 @@ def estimate(points: Sequence[tuple[np.ndarray, np.ndarray]], names: Sequence[st
     p = len(names)
     s = chi2_scale(chi_min, n_eff, p)
     t1 = float(chi2_dist.ppf(LEVEL, 1)) * s
-    sd = np.sqrt(np.clip(np.diag(covariance(surrogate.model(x_min), weight)), 0.0, None))
+    local = surrogate.model(x_min)
+    cov = covariance(local, weight)
+    sd = np.sqrt(np.clip(np.diag(cov), 0.0, None))
     out: dict[str, Interval] = {}
     ends: dict[str, ProfileEnds] = {}
     for i, name in enumerate(names):
@@ -392,8 +400,7 @@ def estimate(points: Sequence[tuple[np.ndarray, np.ndarray]], names: Sequence[st
         low, high = min(e.low, float(x_best[i])), max(e.high, float(x_best[i]))
         out[name] = Interval(name, par.from_x(float(x_min[i])), par.from_x(low), par.from_x(high),
                              e.low_at_bound, e.high_at_bound)
-    local = surrogate.model(x_min)
-    rho = correlation(local, weight)
+    rho = correlation(cov)
     result = Intervals(list(names), out, rho, chi2_min=chi_min, scale=s, runs=len(points), ends=ends,
                        x_min=x_min, profile=profile)
     for i in range(p):

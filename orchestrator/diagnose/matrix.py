@@ -29,8 +29,7 @@ import pandas as pd
 
 from orchestrator.core import provenance
 from orchestrator.run.process import sigterm_stops_solvers
-from orchestrator.spec.loading import load_spec, rebuild, spec_to_dict
-from orchestrator.diagnose.parameters import get_path
+from orchestrator.spec.loading import load_spec, rebuild
 from orchestrator.diagnose.effects import LIBRARY
 from orchestrator.diagnose.report import write_report
 from orchestrator.diagnose.synth import DEFAULT_SCALE, Noise, synth
@@ -140,20 +139,7 @@ def outcome(case: Case, record: dict) -> str:
     return "wrong"
 
 
-def true_values(case_base: Any, effects: dict[str, float], parameters: dict[str, Any]) -> dict[str, float]:
-    """The truth of each fitted parameter: a hidden effect's value, else the case base spec's value
-    at the parameter's key (the truth runs the base's friction and stiffness)."""
-    hidden = {LIBRARY[e].parameter.name: v for e, v in effects.items()}
-    data = spec_to_dict(case_base)
-    out = {}
-    for name, param in parameters.items():
-        value = hidden.get(name, get_path(data, param.key))
-        if isinstance(value, (int, float)):
-            out[name] = float(value)
-    return out
-
-
-def interval_coverage(result: Any, case: Case, case_base: Any, named_correctly: bool) -> tuple[int, int]:
+def interval_coverage(result: Any, case: Case, named_correctly: bool) -> tuple[int, int]:
     """(inside, fitted): the hidden effects' parameters of a correctly named model whose true value
     lies inside the reported 95 % interval (issue 22 asks ≥ 90 %). The base parameters are not
     counted: the truth runs on a sample of twice the grains, whose strength at the base's friction
@@ -161,9 +147,8 @@ def interval_coverage(result: Any, case: Case, case_base: Any, named_correctly: 
     friction that fits the model sample best is not the truth's."""
     if not named_correctly or result.intervals is None:
         return 0, 0
-    hidden = {LIBRARY[e].parameter.name for e in case.effects}
-    truth = true_values(case_base, case.effects, result.parameters)
-    pairs = [(iv, truth[n]) for n, iv in result.intervals.intervals.items() if n in truth and n in hidden]
+    truth = {LIBRARY[e].parameter.name: float(v) for e, v in case.effects.items()}
+    pairs = [(iv, truth[n]) for n, iv in result.intervals.intervals.items() if n in truth]
     return sum(iv.covers(v) for iv, v in pairs), len(pairs)
 
 
@@ -189,8 +174,7 @@ def run_matrix(spec_path: Path, out: Path, sigma3: list[float], quick: bool = Fa
         record = write_report(result, out / case.label / "diagnosis")
         gaps = record["gaps"]["rms_q"]
         verdict = outcome(case, record)
-        inside, fitted = interval_coverage(result, case, case_base,
-                                           verdict == "correct" and case.kind != "not in library")
+        inside, fitted = interval_coverage(result, case, verdict == "correct" and case.kind != "not in library")
         rows.append({
             "case": case.label, "kind": case.kind,
             "true": ", ".join(f"{k}={v:g}" for k, v in case.effects.items()) or "none",

@@ -31,6 +31,7 @@ from orchestrator.diagnose.effects import LIBRARY, effect_dict
 from orchestrator.diagnose.features import FEATURES
 from orchestrator.diagnose.gaps import rms_gap
 from orchestrator.diagnose.observation import Curve, mean_curve
+from orchestrator.diagnose.parameters import Parameter
 from orchestrator.diagnose.runs import apply_theta
 from orchestrator.diagnose.workflow import Diagnosis
 
@@ -190,6 +191,12 @@ def _figures(d: Diagnosis, out: Path) -> list[dict[str, str]]:
     return figures
 
 
+def _axis_label(p: Parameter) -> str:
+    """A parameter's description (or name) with its unit, none for a dimensionless one."""
+    text = p.description or p.name
+    return text if p.unit == "-" else f"{text} ({p.unit})"
+
+
 def joint_figures(d: Diagnosis, out: Path) -> list[dict[str, str]]:
     """One figure per correlated pair: Δχ² of the 2-D profile, its 95 % region, the 1-D intervals."""
     if d.intervals is None or not d.intervals.regions:
@@ -214,8 +221,8 @@ def joint_figures(d: Diagnosis, out: Path) -> list[dict[str, str]]:
             line = ax.axvline if axis == "x" else ax.axhline
             for end in (iv.low, iv.high):
                 line(end, color="w", ls="--", lw=0.8)
-        ax.set_xlabel(f"{a.description or a.name} ({a.unit})" if a.unit != "-" else (a.description or a.name))
-        ax.set_ylabel(f"{b.description or b.name} ({b.unit})" if b.unit != "-" else (b.description or b.name))
+        ax.set_xlabel(_axis_label(a))
+        ax.set_ylabel(_axis_label(b))
         ax.set_title(f"joint 95 % region (white), ρ = {region.rho:+.2f}", fontsize=9)
         ax.legend(fontsize=8, loc="upper right")
         name = f"joint_{region.names[0]}_{region.names[1]}.png"

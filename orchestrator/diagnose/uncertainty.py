@@ -38,11 +38,16 @@ CHECK_SEEDS = 1
 SETTLED = 0.25
 
 
+def null_coordinates(inputs: Inputs) -> dict[str, float]:
+    """Each effect parameter's null value (the effect off) in internal coordinates."""
+    return {e.parameter.name: e.parameter.to_x(e.null_value(inputs.base)) for e in inputs.effects.values()}
+
+
 def model_points(inputs: Inputs, baseline: Baseline,
                  names: Sequence[str]) -> list[tuple[np.ndarray, np.ndarray, int]]:
     """(x, mean vector, seeds) of every kept run of the model with parameters ``names`` or a
     null-effect part of it."""
-    nulls = {e.parameter.name: e.parameter.to_x(e.null_value(inputs.base)) for e in inputs.effects.values()}
+    nulls = null_coordinates(inputs)
     points = baseline.points
     out = []
     for pred in points.kept.values():
@@ -63,7 +68,7 @@ def final_bounds(inputs: Inputs, names: list[str]) -> tuple[np.ndarray, np.ndarr
     """The final model's bounds in internal coordinates: the base space's, then each effect
     parameter's prior range [0, 1] widened to hold its null value (as the refits' problems)."""
     space = inputs.space
-    nulls = {e.parameter.name: e.parameter.to_x(e.null_value(inputs.base)) for e in inputs.effects.values()}
+    nulls = null_coordinates(inputs)
     lo, hi = list(space.lo), list(space.hi)
     for n in names[len(space.names):]:
         lo.append(min(0.0, nulls.get(n, 0.0)))
