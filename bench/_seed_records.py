@@ -20,6 +20,7 @@ from typing import Any, Optional
 import numpy as np
 import pandas as pd
 
+from orchestrator.analysis.curves import shear_rows
 from orchestrator.core.provenance import Provenance
 
 from orchestrator.run.rundir import json_text
@@ -40,7 +41,7 @@ def inputs_digest(files: dict[str, str]) -> str:
 
 def thinned(table: pd.DataFrame) -> pd.DataFrame:
     """The shear rows of ``table`` (the columns of COLUMNS it has), at most ROWS, the peak kept."""
-    shear = table.loc[table["stage"] == "shear", [c for c in COLUMNS if c in table.columns]].reset_index(drop=True)
+    shear = shear_rows(table)[[c for c in COLUMNS if c in table.columns]]
     if len(shear) <= ROWS:
         return shear
     keep = set(np.linspace(0, len(shear) - 1, ROWS - 1).round().astype(int).tolist())

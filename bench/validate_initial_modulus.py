@@ -32,6 +32,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from bench._pages import fmt, page_arguments  # noqa: E402
+from orchestrator.analysis.curves import shear_rows  # noqa: E402
 from orchestrator.api import run_loaded, with_engine  # noqa: E402
 from orchestrator.core import provenance  # noqa: E402
 from orchestrator.core.errors import CttError  # noqa: E402
@@ -93,7 +94,7 @@ def measure(label: str, run: Optional[RunDir], engine: str, error: str = "") -> 
     if results.exists():
         import pandas as pd
 
-        shear = pd.read_csv(results, usecols=["stage", "q", "sigma_r"]).query("stage == 'shear'")
+        shear = shear_rows(pd.read_csv(results, usecols=["stage", "q", "sigma_r"]))
         rows = len(shear)
         overshoot = early_overshoot(shear["q"].to_numpy(float), shear["sigma_r"].to_numpy(float))
     size = sum(f.stat().st_size for f in run.path.rglob("*") if f.is_file())

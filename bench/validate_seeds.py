@@ -166,10 +166,6 @@ class MemberResult:
     recorded: dict[str, Any] = field(default_factory=dict)  # commit and date of the record
 
 
-def member_dir(runs_dir: Path, series: Series, index: int) -> Path:
-    return member_path(runs_dir, series.members[index])
-
-
 def member_path(runs_dir: Path, member: Member) -> Path:
     return run_dir_for(runs_dir, member.spec.name, spec_hash(member.spec)).path
 
@@ -214,11 +210,12 @@ def collect(case: Case, runs_dir: Path, packings: int, mc_points: int, records: 
     plans = [(p, 1.0) for p in range(packings)] + [(0, 0.5)]
     for packing, factor in plans:
         series = case.series(packing, factor)
-        for i, member in enumerate(series.members):
-            path = member_dir(runs_dir, series, i)
+        for member in series.members:
+            path = member_path(runs_dir, member)
             sigma3 = float(member.values[SIGMA3])
             files = render_spec(member.spec).files
             digest = seed_records.inputs_digest(files)
+            kept = seed_records.read(records, path.name, digest)
             result = MemberResult(case.key, packing, factor, sigma3, path.name, None, "not run")
             if path.exists():
                 run = RunDir(path)
@@ -227,15 +224,14 @@ def collect(case: Case, runs_dir: Path, packings: int, mc_points: int, records: 
                     result.state = "finished by another version of ctt (stale)"
                 elif result.state == "finished" and (path / RESULTS).exists():
                     result.table = run.results()
-                    kept = seed_records.read(records, path.name, digest)
                     if kept is None:  # a run finished since the last page: record it (once)
                         seed_records.write(records, path.name, digest, member_figures(run, result.table, mc_points),
                                            result.table, stamp)
                         kept = seed_records.read(records, path.name, digest)
-                    result.figures, result.recorded = kept[0], kept[2]
-            if not result.figures and (kept := seed_records.read(records, path.name, digest)):
-                result.figures, result.table, result.recorded = kept
-                result.state = "finished (record)"
+            if kept is not None:
+                result.figures, result.recorded = kept[0], kept[2]
+                if result.table is None:  # no finished run directory: the record alone
+                    result.table, result.state = kept[1], "finished (record)"
             out.append(result)
     return out
 
