@@ -89,8 +89,8 @@ CASES = [(rolling, friction) for rolling in (0.04, 0.08, 0.12) for friction in (
 def test_the_intervals_cover_hidden_truths_on_the_analytic_stand_in(tmp_path, analytic):
     """Six hidden rolling resistances and frictions, each diagnosed on its own data: the true
     friction, stiffness and rolling friction lie inside the reported 95 % intervals far more often
-    than within 1.96 local standard errors (measured: 16 of 18 against 11 of 18, the misses μr 0.08
-    and 0.12 with μ 0.3, upper ends 0.076 and 0.110; over bench/validate_intervals.py's 30 cases,
+    than within 1.96 local standard errors (measured: 17 of 18 against 11 of 18, the miss μr 0.12
+    with μ 0.3, upper end 0.106; over bench/validate_intervals.py's 30 cases,
     docs/validation/intervals.md, the coverage is the issue's 90 % or more)."""
     base = load_spec(SMOKE)
     inside = within_se = total = 0
@@ -113,7 +113,7 @@ def test_the_intervals_cover_hidden_truths_on_the_analytic_stand_in(tmp_path, an
 def test_a_correlated_pair_gets_its_joint_region_and_words(tmp_path, analytic):
     base = load_spec(SMOKE)
     result = workflow.diagnose(base, measured_files(tmp_path, base, 0.12, 0.45), tmp_path / "runs")
-    regions = result.intervals.regions  # measured ρ −0.90
+    regions = result.intervals.regions  # measured ρ −0.82
     assert [r.names for r in regions] == [("friction", "rolling_friction")], result.intervals.correlation
     region = regions[0]
     assert abs(region.rho) > 0.8 and 0.0 <= region.delta.min() < region.threshold  # the best fit lies inside

@@ -77,7 +77,7 @@ def test_hidden_rolling_resistance_is_named_and_the_gap_shrinks(tmp_path, runs_r
     assert record["runs"]["started"] > 0
     # issue 22: both parameters of the friction-rolling valley come back inside their 95 % intervals
     # (the truth: the smoke spec's friction, rolling friction 0.15; measured friction 0.317 in
-    # [0.252, 0.724], rolling friction 0.105 in [0.042, ≥ 0.2]), the trade-off is stated, and
+    # [0.262, 0.669], rolling friction 0.105 in [0.045, ≥ 0.2]), the trade-off is stated, and
     # the 140 kPa test, left out of a refit of both models, is predicted closer by the extended one
     low, high = _interval(record, "friction")
     assert low <= load_spec(SMOKE).contact.friction <= high
