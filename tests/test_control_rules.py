@@ -231,20 +231,23 @@ def test_the_parser_and_the_liggghts_deck_use_this_membrane_rule():
     assert context.pressure_coefficient is membrane.pressure_coefficient
 
 
-def test_nodal_pressure_forces_match_the_plan_lattice_rule():
-    from orchestrator.plan.membrane_lattice import nodal_pressure_forces
-
+def test_nodal_pressure_forces_share_each_triangle_load_among_its_three_corners():
     m = json.loads(render_spec(load_spec(SMOKE_MEMBRANE), "m.yaml").files["membrane.json"])
     radius, height = 0.0065, 0.024
     centres = [(radius * math.cos(t), radius * math.sin(t), 0.5 * m["diameter"] + z * (height - m["diameter"]))
                for t, z in zip(m["theta"], m["zeta"])]
     inner = membrane.inner_points(centres, 0.5 * m["diameter"])
     assert math.hypot(*inner[0][:2]) == pytest.approx(radius - 0.5 * m["diameter"])
-    got = np.array(membrane.nodal_pressure_forces(inner, m["triangles"], 1.0e5))
-    expected = nodal_pressure_forces(np.array(inner), np.array(m["triangles"]), 1.0e5)
+    got = membrane.nodal_pressure_forces(inner, m["triangles"], 1.0e5)
+    # the rule written out triangle by triangle: p A n / 3 to each corner, inwards
+    expected = np.zeros((len(inner), 3))
+    for i, j, k in m["triangles"]:
+        area_normal = 0.5 * np.cross(inner[j] - inner[i], inner[k] - inner[i])
+        for corner in (i, j, k):
+            expected[corner] -= 1.0e5 * area_normal / 3.0
     assert got == pytest.approx(expected, rel=1e-9, abs=1e-15)
-    radial = membrane.radial_components(got.tolist(), centres)
-    assert min(radial) > 0  # every node is pushed towards the axis
+    radial = membrane.radial_components(got, centres)
+    assert radial.min() > 0  # every node is pushed towards the axis
 
 
 def test_membrane_settled_criterion_is_the_unbalance_over_the_pressure_load():

@@ -8,9 +8,9 @@ import math
 import numpy as np
 import pytest
 
+from orchestrator.control.membrane import nodal_pressure_forces
 from orchestrator.plan.membrane_lattice import (blocks_grains, enclosed_volume, max_pore_radius, membrane_lattice,
-                                   nodal_pressure_forces, radius_profile, triangle_normals_areas,
-                                   triangle_pore_radii, vertex_normals)
+                                   radius_profile, triangle_normals_areas, triangle_pore_radii, vertex_normals)
 
 SMOKE = (0.006, 0.0, 0.024)   # R, z_bottom, z_top of the smoke sample
 SEED000 = (0.018, 0.0, 0.080)  # seed 000: 36 x 80 mm

@@ -2,8 +2,8 @@
 stand-in for the ``yade`` module (O, utils, Vector3 and the classes the driver names) is put in
 sys.modules, the driver is imported from a rendered run directory (with its ctt_control_*.py
 copies) and its stages are driven on a fake scene whose platen and wall forces follow a linear
-elastic sample. Also: the driver and the control modules import only the standard library, yade
-and each other, in Python 3.9 syntax."""
+elastic sample. Also: the driver and the control modules import only the standard library, numpy,
+yade and each other, in Python 3.9 syntax."""
 
 from __future__ import annotations
 
@@ -330,6 +330,8 @@ def test_membrane_radial_balance_leaves_the_drag_out_beside_the_pressure_load(dr
 
 # ---------------------------------------------------------------- what the driver may import
 STDLIB = set(getattr(sys, "stdlib_module_names", ())) or {"json", "math", "os", "sys", "time", "traceback"}
+#: Debian's yade package depends on python3-numpy: the membrane's surface rules are vectorised with it
+YADE_PYTHON = STDLIB | {"numpy"}
 
 
 def _imports(path):
@@ -350,7 +352,7 @@ def test_driver_imports_only_the_standard_library_yade_and_the_control_copies():
     assert "yade" in names and "orchestrator" not in {n.split(".")[0] for n in names}
     for name in names:
         top = name.split(".")[0]
-        assert top in STDLIB or top == "yade" or name in allowed_control, name
+        assert top in YADE_PYTHON or top == "yade" or name in allowed_control, name
     # it imports every control module it is given (directly or through another control module,
     # as the Lamé wall and the cell import the shared PI rule), and nothing it is not given
     direct = {n for n in names if n.startswith(control.RUN_DIR_PREFIX)}
@@ -360,15 +362,15 @@ def test_driver_imports_only_the_standard_library_yade_and_the_control_copies():
 
 
 @pytest.mark.parametrize("name", control.MODULES)
-def test_control_modules_are_standard_library_only(name):
-    """A control module imports the standard library and its sibling control modules only: as
+def test_control_modules_import_only_what_yades_python_has(name):
+    """A control module imports the standard library, numpy and its sibling control modules only: as
     ``orchestrator.control.<m>`` in the package, falling back to the run directory's copy
     ``ctt_control_<m>`` under YADE."""
     path = render.control_files()[f"{control.RUN_DIR_PREFIX}{name}.py"]
     siblings = {f"orchestrator.control.{m}" for m in control.MODULES} | {f"{control.RUN_DIR_PREFIX}{m}"
                                                                          for m in control.MODULES}
     for imported in _imports(path):
-        assert imported.split(".")[0] in STDLIB or imported in siblings, f"{path}: imports {imported}"
+        assert imported.split(".")[0] in YADE_PYTHON or imported in siblings, f"{path}: imports {imported}"
 
 
 def test_params_file_names_agree():

@@ -1,7 +1,8 @@
 """The control rules of a triaxial test, each written once for every engine.
 
-Pure functions on plain floats and lists, standard library only, Python 3.9 syntax, no import of
-ctt and none between these modules: YADE's own system Python runs them too. The YADE renderer
+Pure functions on plain floats and lists (the membrane's surface rules on numpy arrays), the
+standard library and numpy only (Debian's yade depends on python3-numpy), Python 3.9 syntax, no
+import of ctt and none between these modules: YADE's own system Python runs them too. The YADE renderer
 copies each module into the run directory as ``ctt_control_<module>.py`` (flat files, which the
 driver imports with the run directory on sys.path); ctt imports them as ``orchestrator.control.*``.
 

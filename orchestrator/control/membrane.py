@@ -1,7 +1,9 @@
 """The membrane's rules, written once for both engines and for the parser.
 
-Standard library only, Python 3.9 syntax: YADE's system Python imports this file from the run
-directory, ctt imports it as ``orchestrator.control.membrane``.
+The standard library and numpy, Python 3.9 syntax: YADE's system Python imports this file from the
+run directory (Debian's yade depends on python3-numpy), ctt imports it as
+``orchestrator.control.membrane``. The surface rules are vectorised: at seed 000's scale YADE
+applies them to 13 158 spheres and 26 000 triangles every control interval.
 
 - The cell pressure on the membrane (seed 000 §3, Eq. 1): :func:`nodal_pressure_forces` is the
   exact rule on the triangles of the inner surface, a third of each triangle's force to each
@@ -16,9 +18,12 @@ directory, ctt imports it as ``orchestrator.control.membrane``.
   ``abs(c_mrho-v_mrp)``).
 - :func:`free_height`: the part of the height whose pressure the free rows carry (the table's σr).
 
-Positions and forces are (x, y, z) sequences; the membrane's axis is the z axis.
+Positions and forces are (x, y, z) rows (sequences or (N, 3) arrays); the membrane's axis is the
+z axis.
 """
 import math
+
+import numpy as np
 
 
 def pressure_coefficient(n_around):
@@ -45,40 +50,37 @@ def axial_radius(point):
 
 
 def inner_points(centres, half):
-    """The membrane's inner surface at each sphere: the centre moved towards the axis by ``half``
-    (half a sphere diameter), where the cell pressure meets the grains."""
-    out = []
-    for c in centres:
-        rho = axial_radius(c)
-        out.append((c[0] - half * c[0] / rho, c[1] - half * c[1] / rho, c[2]))
-    return out
+    """The membrane's inner surface at each sphere (an (N, 3) array): the centre moved towards the
+    axis by ``half`` (half a sphere diameter), where the cell pressure meets the grains."""
+    c = np.array(centres, dtype=float)
+    rho = np.hypot(c[:, 0], c[:, 1])
+    c[:, :2] -= half * c[:, :2] / rho[:, None]
+    return c
 
 
 def nodal_pressure_forces(points, triangles, sigma3):
     """Seed 000 Eq. 1 with the 1/3: F_i = -sigma3 Σ_j n_j A_j / 3 over the triangles j at vertex i
-    (``points`` the inner surface, ``triangles`` vertex index triples oriented outwards); a list
-    of (fx, fy, fz), pointing inwards for an outward-oriented surface."""
-    nodal = [[0.0, 0.0, 0.0] for _ in points]
-    doubled = []  # 2 A n of each triangle
-    for i, j, k in triangles:
-        p0, p1, p2 = points[i], points[j], points[k]
-        a = (p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2])
-        b = (p2[0] - p0[0], p2[1] - p0[1], p2[2] - p0[2])
-        doubled.append((a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]))
-    for corner in range(3):  # one corner at a time, the triangles in order
-        for tri, n in zip(triangles, doubled):
-            node = nodal[tri[corner]]
-            node[0] += n[0]
-            node[1] += n[1]
-            node[2] += n[2]
-    factor = -sigma3 / 6.0  # (2 A n) / 2 per triangle, a third to each vertex, inward
-    return [(f[0] * factor, f[1] * factor, f[2] * factor) for f in nodal]
+    (``points`` the inner surface, ``triangles`` vertex index triples oriented outwards), an (N, 3)
+    array pointing inwards for an outward-oriented surface.
+
+    Each triangle's load sigma3 A_j is shared equally by its three vertices. Seed 000 Eq. 1 writes
+    F_i = sigma3 Σ n_j A_j without the 1/3: summed over the nodes that counts every triangle three
+    times. The forces of a closed tube sum to zero; the total radial force is sigma3 × area."""
+    p = np.asarray(points, dtype=float)
+    t = np.asarray(triangles, dtype=np.int64)
+    doubled = np.cross(p[t[:, 1]] - p[t[:, 0]], p[t[:, 2]] - p[t[:, 0]])  # 2 A n of each triangle
+    index = t.ravel()  # triangle j's corners at 3j, 3j + 1, 3j + 2
+    nodal = np.column_stack([np.bincount(index, weights=np.repeat(doubled[:, k], 3), minlength=len(p))
+                             for k in range(3)])
+    return nodal * (-sigma3 / 6.0)  # (2 A n) / 2 per triangle, a third to each vertex, inward
 
 
 def radial_components(vectors, centres):
-    """Each vector's component along the inward radial unit vector at its sphere's centre (a
-    positive value pushes the sphere towards the axis)."""
-    return [-(v[0] * c[0] + v[1] * c[1]) / axial_radius(c) for v, c in zip(vectors, centres)]
+    """Each vector's component along the inward radial unit vector at its sphere's centre (an (N,)
+    array; a positive value pushes the sphere towards the axis)."""
+    v = np.asarray(vectors, dtype=float)
+    c = np.asarray(centres, dtype=float)
+    return -(v[:, 0] * c[:, 0] + v[:, 1] * c[:, 1]) / np.hypot(c[:, 0], c[:, 1])
 
 
 def radial_unbalance(centres, forces, velocities, drag):

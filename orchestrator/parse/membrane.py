@@ -26,10 +26,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from orchestrator.control.membrane import radial_pressure_load
+from orchestrator.control.membrane import inner_points, nodal_pressure_forces, radial_components, radial_pressure_load
 from orchestrator.core.errors import ParseError
 from orchestrator.engines import Engine, contract
-from orchestrator.plan.membrane_lattice import enclosed_volume, nodal_pressure_forces, radius_profile
+from orchestrator.plan.membrane_lattice import enclosed_volume, radius_profile
 from orchestrator.plan.membrane import MEMBRANE_JSON
 from orchestrator.parse.dumps import read_dump
 from orchestrator.parse.outputs import EngineLike, iter_engine_snapshots, resolve
@@ -251,13 +251,11 @@ def _measured_forces(run_dir_text: str, engine: Engine, stamps: tuple) -> pd.Dat
             continue
         h = float(heights.at[step, "z_top"] - heights.at[step, "z_bottom"])
         rho = np.hypot(pos[:, 0], pos[:, 1])
-        inner = pos.copy()
-        inner[:, :2] -= 0.5 * d * pos[:, :2] / rho[:, None]
         applied = radial_pressure_load(rho - 0.5 * d, n_around, (h - d) / (n_rows - 1), sigma3)
-        exact_vec = nodal_pressure_forces(inner, triangles, sigma3)
+        exact_vec = nodal_pressure_forces(inner_points(pos, 0.5 * d), triangles, sigma3)
         applied_vec = np.zeros_like(exact_vec)
         applied_vec[:, :2] = -applied[:, None] * pos[:, :2] / rho[:, None]
-        exact_radial = -(exact_vec[:, 0] * pos[:, 0] + exact_vec[:, 1] * pos[:, 1]) / rho
+        exact_radial = radial_components(exact_vec, pos)
         load_free = float(applied[free].sum())
         error = np.linalg.norm((applied_vec - exact_vec)[free], axis=1)
         rows.append({

@@ -186,20 +186,6 @@ def vertex_normals(positions: FloatArray, triangles: IntArray) -> FloatArray:
     return acc / np.linalg.norm(acc, axis=1)[:, None]
 
 
-def nodal_pressure_forces(positions: FloatArray, triangles: IntArray, pressure: float) -> FloatArray:
-    """Nodal forces (N, 3) of a cell pressure on the triangulated membrane (seed 000 Eq. 1).
-
-    ``F_i = −p Σ_j n_j A_j / 3`` over the triangles j adjacent to node i: each triangle's load
-    ``p A_j`` is shared equally by its three vertices, and the minus sign makes the pressure push
-    inward, against the outward normals. Seed 000 Eq. 1 writes ``F_i = σ3 Σ_1^6 n_j A_j`` without
-    the 1/3: summed over the nodes that counts every triangle three times (3× the cell
-    pressure). The forces of a closed tube sum to zero; the total radial force is p × area.
-    """
-    normals, areas = triangle_normals_areas(positions, triangles)
-    return (-pressure / 3.0) * _nodal_sum(normals * areas[:, None], np.asarray(triangles),
-                                          len(positions))
-
-
 def _boundary_edges(triangles: IntArray) -> IntArray:
     """Directed edges (E, 2) used by one triangle only, in that triangle's vertex order."""
     t = np.asarray(triangles)

@@ -3,7 +3,8 @@
 This file is package code that ctt copies, unchanged, into every YADE run directory as
 ``triaxial.py``, next to ``params.json`` and the control rules (``ctt_control_*.py``, copies of
 orchestrator/control). Run there with ``yade -n -x triaxial.py``: YADE's own system Python
-(3.9 syntax, standard library and yade only; it never imports ctt).
+(3.9 syntax, the standard library, numpy (a dependency of Debian's yade) and yade; it never
+imports ctt).
 
 Every number comes from params.json (orchestrator.engines.yade.render.params), the output
 contract too (``params["contract"]``, orchestrator.engines.contract.as_data()): file names, raw
@@ -21,6 +22,8 @@ import os
 import sys
 import time
 import traceback
+
+import numpy as np
 
 if __name__ == "__main__":  # yade -x triaxial.py: the control rules are files of the run directory
     sys.path.insert(0, os.path.dirname(os.path.abspath(sys.argv[0])))
@@ -141,7 +144,9 @@ def build():
         # the incremental moments start from zero where the bond is made (no reference rotations)
         laws += [Law2_ScGeom6D_CohFrictPhys_CohesionMoment(useIncrementalForm=True)]
     if M:  # bonded membrane spheres (CohFrictPhys, no moments) and frictionless grain-membrane contacts
-        sphere_geom = Ig2_Sphere_Sphere_ScGeom6D()
+        # no law needs the relative rotations unless grain bonds carry moments: not computing them
+        # saves 29 % of the interaction loop of the smoke membrane run (bench/bench_membrane.py)
+        sphere_geom = Ig2_Sphere_Sphere_ScGeom6D(updateRotations=bool(P["bonds"]))
         ip2s += [Ip2_CohFrictMat_CohFrictMat_CohFrictPhys(), Ip2_FrictMat_FrictMat_FrictPhys()]
         laws += [Law2_ScGeom6D_CohFrictPhys_CohesionMoment(), Law2_ScGeom_FrictPhys_CundallStrack()]
     newton = NewtonIntegrator(damping=P["newton_damping"], label="newton")
@@ -342,6 +347,8 @@ class MembraneBoundary(object):
                 body.state.blockedDOFs = "zXYZ"
             self.ids.append(O.bodies.append(body))
         self.id_set = set(self.ids)
+        self.states = [O.bodies[i].state for i in self.ids]  # held: one attribute lookup per position
+        self.is_free = np.array([not end for end in M["end"]], dtype=bool)
         self.free = [body for body, end in zip(self.ids, M["end"]) if not end]
         for end, body in zip(M["end"], self.ids):
             (self.top_row if end > 0 else self.bottom_row if end < 0 else []).append(body)
@@ -352,7 +359,7 @@ class MembraneBoundary(object):
             ph.normalAdhesion = ph.shearAdhesion = M["bond_force"]
             ph.cohesionBroken, ph.fragile, ph.momentRotationLaw = False, True, False
             ph.unp = inter.geom.penetrationDepth  # the installed distance is the bond's rest length
-        self.triangles = [tuple(int(k) for k in t) for t in M["triangles"]]
+        self.triangles = np.array(M["triangles"], dtype=int)
         with open(FILES["membrane_installed"], "w") as handle:  # as installed, before any step
             write_membrane(handle)
         O.step()  # lets the force container grow to the new bodies before permanent forces are set
@@ -364,6 +371,10 @@ class MembraneBoundary(object):
 
     def positions(self, ids=None):
         return [tuple(O.bodies[i].state.pos) for i in (self.ids if ids is None else ids)]
+
+    def centres(self):
+        """(N, 3) array of every membrane sphere's centre, in lattice order."""
+        return np.array([(p[0], p[1], p[2]) for p in [s.pos for s in self.states]])
 
     def end_radius(self):
         """Mean centre radius of the end rows (m)."""
@@ -386,15 +397,15 @@ class MembraneBoundary(object):
         # the cell pressure acts on the membrane's inner surface (where it meets the grains):
         # the triangles of the centres moved inward by d/2, so the grains feel sigma3 itself
         half = 0.5 * P["membrane"]["diameter"]
-        centres = self.positions()
+        centres = self.centres()
+        free = self.is_free
         # the mean over the free spheres, as the LIGGGHTS deck's (c_mrho over m_free)
-        free = [c for c, end in zip(centres, P["membrane"]["end"]) if not end]
-        self.inner_radius = sum(membrane.axial_radius(c) for c in free) / len(free) - half
+        self.inner_radius = float(np.hypot(centres[free, 0], centres[free, 1]).mean()) - half
         nodal = membrane.nodal_pressure_forces(membrane.inner_points(centres, half), self.triangles, SIGMA3)
-        radial = membrane.radial_components(nodal, centres)
-        self.pressure_force_free = sum(f for f, end in zip(radial, P["membrane"]["end"]) if not end)
-        for body, f in zip(self.ids, nodal):
-            O.forces.setPermF(body, Vector3(float(f[0]), float(f[1]), float(f[2])))
+        self.pressure_force_free = float(membrane.radial_components(nodal, centres)[free].sum())
+        set_force = O.forces.setPermF
+        for body, f in zip(self.ids, nodal.tolist()):
+            set_force(body, Vector3(f[0], f[1], f[2]))
 
     def radial_balance(self, drag):
         """(The free membrane's net outward radial force, the cell-pressure load on it) in N
