@@ -15,6 +15,8 @@ from orchestrator.control import lame, membrane, schedule, servo, stop, unbalanc
 from orchestrator.api import render_spec, with_engine
 from orchestrator.spec.loading import load_spec, rebuild
 
+from orchestrator.plan.gains import PLATEN_INTEGRAL_INTERVALS
+
 from .conftest import ROOT, SMOKE
 
 SMOKE_MEMBRANE = ROOT / "configs" / "smoke_membrane.yaml"
@@ -26,17 +28,51 @@ def test_servo_step_is_gain_times_error_clamped_to_the_speed_limit():
     assert servo.platen_speed(0.9e5, 1.0e5, 2.0e-6, 0.5) == pytest.approx(-0.02)
     assert servo.platen_speed(1.0e9, 1.0e5, 2.0e-6, 0.5) == 0.5
     assert servo.platen_speed(-1.0e9, 1.0e5, 2.0e-6, 0.5) == -0.5
-    assert servo.clamp(0.3, 0.25) == 0.25 and servo.clamp(-0.3, 0.25) == -0.25 and servo.clamp(0.1, 0.25) == 0.1
+    assert servo.platen_speed(1.0e5, 1.0e5, 2.0e-6, 0.5, integral=0.01, error_sum=1.0e5) == pytest.approx(0.002)
 
 
 def test_servo_moves_each_platen_away_when_its_stress_is_too_high():
-    v_top, v_bottom = servo.platen_velocities(1.2e5, 0.8e5, 1.0e5, 1.0e-6, 1.0)
+    platens = servo.PlatenServo(1.0e-6, 0.0, 1.0)
+    v_top, v_bottom = platens.velocities(1.2e5, 0.8e5, 1.0e5)
     assert v_top == pytest.approx(0.02) and v_bottom == pytest.approx(0.02)  # top up, bottom up (towards)
-    v_top, v_bottom = servo.platen_velocities(1.2e5, 1.2e5, 1.0e5, 1.0e-6, 1.0)
+    v_top, v_bottom = platens.velocities(1.2e5, 1.2e5, 1.0e5)
     assert v_top == pytest.approx(0.02) and v_bottom == pytest.approx(-0.02)
     # symmetric: by the mean error, mirror velocities (no axial drift)
-    v_top, v_bottom = servo.symmetric_platen_velocities(1.3e5, 0.9e5, 1.0e5, 1.0e-6, 1.0)
+    v_top, v_bottom = platens.symmetric_velocities(1.3e5, 0.9e5, 1.0e5)
     assert v_top == pytest.approx(0.01) and v_bottom == -v_top
+
+
+def _creeping_platen(integral, intervals=4000, start=1.0e5, loop_gain=0.005, creep=0.02, max_speed=1.0):
+    """The top platen's stress per interval on a creeping sample: the servo's speed v (the plant an
+    integrator, σ -= (loop_gain / gain) v per interval) while the sample relaxes the stress by
+    ``creep`` σ3 per 100 intervals (seed 000 at 50 kPa: g ≈ 0.005, the platens 3-7 % low)."""
+    target, gain = 1.0e5, 1.0e-6
+    platens = servo.PlatenServo(gain, integral, max_speed)
+    stress, history = start, []
+    for _ in range(intervals):
+        v_top, _ = platens.velocities(stress, target, target)
+        stress -= loop_gain / gain * v_top + creep * target / 100
+        platens.end_interval(stress, target, target)
+        history.append(stress)
+    return history, platens
+
+
+def test_integral_term_removes_a_creeping_samples_steady_error():
+    proportional, _ = _creeping_platen(0.0)
+    # P alone: the error that drives the speed the creep needs, creep / g = 4 % of σ3 below target
+    assert proportional[-1] / 1.0e5 - 1 == pytest.approx(-0.02 / 100 / 0.005, rel=0.01)
+    with_integral, _ = _creeping_platen(1.0 / PLATEN_INTEGRAL_INTERVALS)
+    assert abs(with_integral[-1] / 1.0e5 - 1) < 1.0e-3  # within 0.1 %
+    assert min(with_integral) > 0.9e5  # the damped servo does not dip beyond the P servo's error
+
+
+def test_platen_sum_does_not_wind_up_while_the_speed_is_at_its_limit():
+    # from no contact (σ = 0) at a low speed limit: the speed saturates for many intervals
+    history, platens = _creeping_platen(1.0 / PLATEN_INTEGRAL_INTERVALS, intervals=6000, start=0.0,
+                                        loop_gain=0.5, creep=0.0, max_speed=1.0e-4)
+    assert abs(platens.gain * platens.integral * platens.sums["top"]) <= platens.max_speed * (1 + 1e-12)
+    assert max(history) < 1.05e5  # no overshoot from a stored error
+    assert history[-1] == pytest.approx(1.0e5, rel=1e-3)
 
 
 # ---------------------------------------------------------------- Lamé wall
@@ -95,6 +131,13 @@ def test_shear_rows_are_dense_first_then_every_output_interval():
                                                                                                1750, 2000]
 
 
+def test_isotropic_stage_waits_until_the_sample_no_longer_creeps():
+    at_target = (1.0e5, 1.0e5, 1.0e5, 1.0e5, 0.02, 0.001, 0.02)
+    assert stop.isotropic_done(*at_target)  # no creep test asked
+    assert stop.isotropic_done(*at_target, height_change=-0.9e-7, creep_limit=1.0e-7)
+    assert not stop.isotropic_done(*at_target, height_change=-1.1e-7, creep_limit=1.0e-7)  # still compacting
+    assert not stop.isotropic_done(*at_target, height_change=float("-inf"), creep_limit=1.0e-7)  # first interval
+    assert not stop.isotropic_done(1.0e5, 1.0e5, 0.9e5, 1.0e5, 0.02, 0.001, 0.02, 0.0, 1.0e-7)
 
 
 def test_generation_settled_needs_both_stillness_and_small_overlaps():

@@ -120,7 +120,13 @@ def test_the_numbers_moved_from_the_template_keep_their_values():
     deck = _deck(spec)
     assert f"variable R equal $(v_R+{context['lame_rule']['output']})" in deck
     assert f"variable perr_int equal $({context['lame_rule']['accept_sum']})" in deck
-    assert f"variable vtop equal {context['platen_velocity_top']}" in deck
+    platens = context["platen_rules"]
+    assert platens["top"] == pi_expressions("v_etop", "v_Stop", plan.platen_gain, plan.platen_integral,
+                                            plan.max_wall_speed)
+    assert f"variable vtop equal {platens['top']['output']}" in deck
+    assert f"variable vbot equal -({platens['bot']['output']})" in deck
+    assert f"variable Stop equal $({platens['top']['accept_sum']})" in deck  # the sum, once per interval
+    assert f"variable etop equal f_avp[1]-{num(plan.sigma3)}" in deck
 
 
 @pytest.mark.parametrize("cap", [1.0, 2.5e-3])

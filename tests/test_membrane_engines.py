@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import math
 import re
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -190,19 +191,41 @@ def test_sigma_r_is_the_pressure_on_the_free_membrane_and_holds_sigma3(membrane_
     assert ends[-1] > 0  # the clamped ends hold part of the bulging sample
 
 
+def _shell_ratio(run) -> float:
+    """The membrane's own axial force slope over shell theory's 2π R E_2D (one run)."""
+    own = pd.read_csv(run.path / "membrane.csv")
+    record = _record(run)
+    engine = json.loads((run.path / "status.json").read_text())["engine"]
+    modulus = lattice_modulus(record["bond_kn"], record["bond_ks"] if engine == "yade" else 0.0)
+    stdout = (run.path / "stdout.txt").read_text()
+    radius = float(re.search(r"CTT_MEMBRANE_INSTALLED R (\S+)", stdout).group(1)) + 0.5 * record["diameter"]
+    return np.polyfit(own["eps_a"], own["axial_force"], 1)[0] / (2 * math.pi * radius * modulus)
+
+
 @pytest.mark.solver
-def test_membrane_axial_force_follows_compression_shell_theory(membrane_run):
+def test_membrane_axial_force_follows_compression_shell_theory(membrane_run, tmp_path_factory):
     """The membrane's own axial force (its bonds' push on the end rows) grows with the axial strain
     as a thin shell's, 2π R E_2D εa (Henkel & Gilbert 1952), with the lattice's in-plane modulus:
-    harmonic bonds (LIGGGHTS) have no shear spring, YADE's bonds have ks."""
+    harmonic bonds (LIGGGHTS) have no shear spring, YADE's bonds have ks. Within 25 % on the mean
+    over the five packings of tests/test_membrane_vs_wall.py (the same runs, shared): one packing
+    scatters by ±15 % (LIGGGHTS 1.08-1.32, YADE 0.82-1.02 measured), within 45 % each."""
+    from orchestrator.series.sweep import Member, Series, run_series
+
+    from .test_membrane_vs_wall import SEEDS
+
     own = pd.read_csv(membrane_run.path / "membrane.csv")
-    record = _record(membrane_run)
     engine = json.loads((membrane_run.path / "status.json").read_text())["engine"]
-    modulus = lattice_modulus(record["bond_kn"], record["bond_ks"] if engine == "yade" else 0.0)
-    stdout = (membrane_run.path / "stdout.txt").read_text()
-    radius = float(re.search(r"CTT_MEMBRANE_INSTALLED R (\S+)", stdout).group(1)) + 0.5 * record["diameter"]
-    slope = np.polyfit(own["eps_a"], own["axial_force"], 1)[0]
-    assert slope == pytest.approx(2 * math.pi * radius * modulus, rel=0.25)
+    series = Series("membrane-shell", "issue 20: membrane against shell theory", {}, "product")
+    for seed in SEEDS:
+        series.members.append(Member(len(series.members) + 1, {"seed": seed}, membrane_pair(engine, seed)[0]))
+    record = json.loads((run_series(series, _shared_runs(tmp_path_factory, MEMBRANE_RUNS), workers=2, quiet=True)
+                         / "series.json").read_text())
+    assert all(m["state"] == "finished" for m in record["members"]), record["members"]
+    from orchestrator.run.rundir import RunDir
+
+    ratios = [_shell_ratio(RunDir(Path(m["run_dir"]))) for m in record["members"]]
+    assert np.mean(ratios) == pytest.approx(1.0, abs=0.25), ratios
+    assert all(0.55 < r < 1.45 for r in ratios), ratios
     # the grains' load on the end rows (fixed to the platens) is sample load, counted in sigma_a: the
     # grains can only push the rows towards the platens (compressive contacts, the platen behind)
     for column in ("grain_force_top_row", "grain_force_bottom_row"):

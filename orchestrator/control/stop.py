@@ -15,13 +15,20 @@ def _value(unbalanced):
     return unbalanced() if callable(unbalanced) else unbalanced
 
 
-def isotropic_done(stress_top, stress_bottom, stress_radial, sigma3, tolerance, unbalanced, max_unbalanced):
+def isotropic_done(stress_top, stress_bottom, stress_radial, sigma3, tolerance, unbalanced, max_unbalanced,
+                   height_change=0.0, creep_limit=float("inf")):
     """The isotropic stage is done: both platen stresses and the radial stress within
-    ``tolerance`` of sigma3 and the unbalanced-force estimate below ``max_unbalanced``.
+    ``tolerance`` of sigma3, the sample no longer creeping (its height changed over the last
+    control interval by less than ``creep_limit``, the plan's iso_creep_limit) and the
+    unbalanced-force estimate below ``max_unbalanced``.
 
     ``unbalanced`` may be a function returning the estimate: it is then called only when the
-    stresses pass (it is the costly part)."""
+    rest passes (it is the costly part). Without the creep test, the PI platen servo (control.
+    servo), which holds σ3 on a creeping sample, would end the stage on a sample still
+    consolidating faster than it will be sheared."""
     if not all(near(s, sigma3, tolerance) for s in (stress_top, stress_bottom, stress_radial)):
+        return False
+    if not abs(height_change) < creep_limit:
         return False
     return _value(unbalanced) < max_unbalanced
 

@@ -18,10 +18,10 @@ from dataclasses import asdict, dataclass, field
 from typing import Any
 
 from orchestrator.plan.contact import contact_law, pair_tables
-from orchestrator.plan.gains import LAME_INTEGRAL_INTERVALS, LAME_MAX_LOOP_GAIN, servo
+from orchestrator.plan.gains import LAME_INTEGRAL_INTERVALS, LAME_MAX_LOOP_GAIN, PLATEN_INTEGRAL_INTERVALS, servo
 from orchestrator.plan.geometry import geometry
 from orchestrator.plan.sizes import SizeType, grains, size_classes
-from orchestrator.plan.timing import schedule, shear_rate, time_step
+from orchestrator.plan.timing import CREEP_FRACTION_OF_SHEAR_RATE, schedule, shear_rate, time_step
 from orchestrator.spec.model import Spec
 
 __all__ = ["LAME_MAX_LOOP_GAIN", "Plan", "SizeType", "make_plan", "size_classes"]
@@ -75,8 +75,9 @@ class Plan:
     lame_integral: float
     lame_relaxation: float  # λ the wall rule uses: boundary.relaxation, lowered to cap the loop gain
     lame_loop_gain: float  # the loop gain estimate λ·C·M/R at that λ (at most LAME_MAX_LOOP_GAIN)
-    # platen servo
+    # platen servo (orchestrator/control/servo.py): v = platen_gain (e + platen_integral S)
     platen_gain: float
+    platen_integral: float
     # periodic cell servo (orchestrator/control/cell.py; zeros without a periodic cell): the strain
     # rate of a side (extension positive) is cell_gain (e + cell_integral S), limited to cell_max_rate
     cell_gain: float
@@ -99,6 +100,9 @@ class Plan:
     # isotropic
     sigma3: float
     iso_max_chunks: int
+    #: the isotropic stage is over only once the height changes over a control interval by less than
+    #: this (m): CREEP_FRACTION_OF_SHEAR_RATE of what shear will do to it (control.stop.isotropic_done)
+    iso_creep_limit: float
     # shear
     strain_rate: float
     inertia_number: float
@@ -145,13 +149,14 @@ def make_plan(spec: Spec, classes: list[tuple[float, int]] | None = None) -> Pla
         lame_step=ctl.lame_relaxation * ctl.lame_compliance, lame_integral=1.0 / LAME_INTEGRAL_INTERVALS,
         lame_relaxation=ctl.lame_relaxation,
         lame_loop_gain=ctl.lame_relaxation * ctl.lame_compliance * ctl.modulus / geo.radius0,
-        platen_gain=ctl.platen_gain,
+        platen_gain=ctl.platen_gain, platen_integral=1.0 / PLATEN_INTEGRAL_INTERVALS,
         cell_gain=ctl.cell_gain, cell_integral=ctl.cell_integral, cell_max_rate=ctl.cell_max_rate,
         initial_scale=stages.initial_scale, growth_steps=stages.growth_steps, settle_steps=stages.settle_steps,
         settle_max_chunks=stages.settle_max_chunks, settle_speed=stages.settle_speed,
         settle_overlap=stages.settle_overlap, growth_rate=stages.growth_rate, settle_drag=stages.settle_drag,
         gravity=geo.gravity, approach_steps=stages.approach_steps, approach_clearance=geo.approach_clearance,
         sigma3=spec.stages.isotropic.sigma3, iso_max_chunks=stages.iso_max_chunks,
+        iso_creep_limit=CREEP_FRACTION_OF_SHEAR_RATE * strain_rate * control * dt * geo.height0,
         strain_rate=strain_rate, inertia_number=inertia, shear_steps=stages.shear_steps,
         shear_chunks=stages.shear_chunks, shear_phases=stages.shear_phases,
         output_steps=stages.output_steps, snapshot_steps=stages.snapshot_steps,

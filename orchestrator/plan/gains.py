@@ -8,7 +8,9 @@ magnitude of the constrained modulus of a packing with Z ≈ 6, φ ≈ 0.6: Zφ 
 Lamé wall (:mod:`.lame`): R += λ C (σr − σ3) per interval, C the wall's radial compliance. Its
 loop gain λ·C·M/R is capped at ``LAME_MAX_LOOP_GAIN`` by lowering λ; an integral term acts over
 ``LAME_INTEGRAL_INTERVALS`` intervals. The wall moves at most ``boundary.max_speed``, and never
-more than half the neighbour-list skin per time step. Platens: gain λ (H/2) / M per control period.
+more than half the neighbour-list skin per time step. Platens (:mod:`orchestrator.control.servo`):
+proportional gain λ (H/2) / (M T_c), so that an error e asks for the strain λ e / M of the half
+height over one interval, and an integral term over ``PLATEN_INTEGRAL_INTERVALS`` intervals.
 
 Periodic cell (:mod:`orchestrator.control.cell`): each side's strain rate (extension positive) is
 k_p (e + S / ``CELL_INTEGRAL_INTERVALS``), e = σ − σ3 its mean stress error over the last interval
@@ -35,6 +37,12 @@ LAME_INTEGRAL_INTERVALS = 10
 #: and a 6075-grain, D = 24 mm sample's wall locked into a ±max_wall_step limit cycle (gain 4.27;
 #: 3.0 did not settle either; 2.5 and 2.0 settled). A higher estimate lowers the relaxation to this.
 LAME_MAX_LOOP_GAIN = 2.0
+#: Integral time of the platen servo, in control intervals. Its plant is an integrator whose loop
+#: gain per interval is g = λ M_true / M, and M = k/d overestimates a compacting packing's tangent
+#: modulus up to a hundredfold (seed 000 at 50 kPa: g ≈ 0.005). A PI servo of integral weight w on
+#: such a plant has the damping ratio sqrt(g / w) / 2: w = 0.01 keeps it at 0.35 or more down to
+#: g = 0.005 and removes a creeping sample's steady error within a few 1/sqrt(g w) ≈ 140 intervals.
+PLATEN_INTEGRAL_INTERVALS = 100
 #: Integral time of the cell servo, in control intervals (as the Lamé wall's).
 CELL_INTEGRAL_INTERVALS = 10
 #: The cell servo's default rate cap, as a multiple of the shear strain rate ...

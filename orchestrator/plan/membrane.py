@@ -42,6 +42,7 @@ from typing import Any
 import numpy as np
 
 from orchestrator.plan.membrane_lattice import MembraneLattice, membrane_lattice
+from orchestrator.plan.timing import CREEP_FRACTION_OF_SHEAR_RATE
 from orchestrator.plan.build import Plan
 from orchestrator.spec.model import Spec
 
@@ -49,10 +50,6 @@ from orchestrator.spec.model import Spec
 MEMBRANE_JSON = "membrane.json"
 #: Relative tolerance when grouping bonds of equal shape into one bond type.
 BOND_SHAPE_TOLERANCE = 1e-9
-#: The membrane has settled when, besides its force balance, its inner radius changes over a
-#: control interval by less than this fraction of what the shear's axial strain rate changes the
-#: sample's height by in the same time (relative to R): creep a tenth of the test's own rate.
-CREEP_FRACTION_OF_SHEAR_RATE = 0.1
 
 
 @dataclass(frozen=True, eq=False)

@@ -38,6 +38,10 @@ SETTLE_MAX_OVERLAP = 0.01
 SETTLE_DRAG_INTERVALS = 4
 #: The settling's step budget, in critical time steps: a generation still moving after it fails.
 SETTLE_BUDGET_CRITICAL_STEPS = 2e5
+#: A stage that consolidates at constant stress is over when the sample creeps at less than this
+#: fraction of the shear's axial strain rate (the isotropic stage: the height over a control
+#: interval; the membrane's settling: its radius): a tenth of the test's own rate.
+CREEP_FRACTION_OF_SHEAR_RATE = 0.1
 #: The shear stage's first rows are dense: EARLY_ROWS rows over the first EARLY_STRAIN of axial
 #: strain (one per control interval at least, never sparser than output_interval: within an
 #: interval the lateral servo does not act, and rows every 5 steps gave membrane/Lamé-wall E_i

@@ -339,7 +339,8 @@ class LameWall(Strict):
     relaxation: Annotated[float, Field(gt=0, le=1),
                           doc("Under-relaxation factor λ of the wall and platen servos. Every control interval "
                               "the wall moves Δr = λ C (σr − σ3) (plus an integral term of 10 intervals), and the "
-                              "platens move λ (H/2)(σa − σ3)/M, M = k/d the packing's reference modulus. If the "
+                              "platens move at λ (H/2)(σa − σ3)/(M T_c) (plus an integral term of 100 intervals), M = k/d "
+                              "the packing's reference modulus and T_c the control interval. If the "
                               "wall's loop gain λ C M / R would exceed 2, ctt lowers λ for the wall and notes it "
                               "in plan.json.", DIMENSIONLESS)] = 0.5
     max_speed: Annotated[Positive, doc("Speed limit of the lateral wall and of the servo-controlled platens (the "

@@ -179,16 +179,20 @@ def _growth(plan: Plan) -> dict[str, Any]:
 def _servos(plan: Plan) -> dict[str, Any]:
     """The wall and platen control expressions (evaluated by LIGGGHTS at run time, from the averaged
     stresses; gains, targets and caps formatted in) and the sampling of the lateral force."""
-    sigma3, gain, cap = num(plan.sigma3), num(plan.platen_gain), plan.max_wall_speed
+    sigma3 = num(plan.sigma3)
     sample_every = schedule.sample_period(plan.control_interval, SAMPLE_EVERY)
+    # the platens' PI rule (orchestrator/control/servo.py): its speed every step from the
+    # window-mean error, its error sum updated once per interval (platen_update)
+    platens = {name: pi_expressions(f"v_e{name}", f"v_S{name}", plan.platen_gain,
+                                    0.0 if name == "mean" else plan.platen_integral, plan.max_wall_speed)
+               for name in ("top", "bot", "mean")}  # the membrane stage's symmetric servo: P only (servo.py)
     return {
         # the Lamé wall's radius step per control interval (orchestrator/control/lame.py: the PI rule
         # of orchestrator/control/pi.py with its anti-windup)
         "lame_rule": pi_expressions("v_perr", "v_perr_int", plan.lame_step, plan.lame_integral, plan.max_wall_step),
-        "platen_velocity_top": clamp(f"{gain}*(f_avp[1]-{sigma3})", cap),
-        "platen_velocity_bottom": clamp(f"{gain}*(f_avp[2]-{sigma3})", cap),
-        # while the membrane settles, both platens move by the mean stress error
-        "platen_velocity_mean": clamp(f"{gain}*(0.5*(f_avp[1]+f_avp[2])-{sigma3})", cap),
+        "platen_rules": platens,
+        "platen_errors": {"top": f"f_avp[1]-{sigma3}", "bot": f"f_avp[2]-{sigma3}",
+                          "mean": f"0.5*(f_avp[1]+f_avp[2])-{sigma3}"},
         "sample_every": sample_every, "samples_per_interval": plan.control_interval // sample_every,
     }
 

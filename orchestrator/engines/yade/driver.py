@@ -258,6 +258,18 @@ class Sampler(object):
         self.window = max(1, CONTROL // SAMPLE)
         self.top, self.bot, self.rad = [], [], []
         self.servo = False
+        self.platens = None
+
+    def start_servo(self, mode):
+        """Switch the platen servo on (True: independent platens, PI; "symmetric": both by the mean
+        error, no axial drift, proportional: the membrane stage, control.servo), its sums at zero."""
+        self.servo = mode
+        integral = 0.0 if mode == "symmetric" else P["platen_integral"]
+        self.platens = servo.PlatenServo(P["platen_gain"], integral, P["max_wall_speed"])
+
+    def end_interval(self):
+        """The platen servo's error sums take this control interval's mean errors."""
+        self.platens.end_interval(self.mean(self.top), self.mean(self.bot), SIGMA3, self.servo == "symmetric")
 
     def sample(self):
         r, h = radius(), z_top() - z_bottom()
@@ -270,12 +282,10 @@ class Sampler(object):
             store.append(value)
             if len(store) > self.window:
                 del store[0]
-        if self.servo == "symmetric":  # both platens by the mean error: no axial drift (membrane stage)
-            set_platen_velocity(*servo.symmetric_platen_velocities(
-                self.mean(self.top), self.mean(self.bot), SIGMA3, P["platen_gain"], P["max_wall_speed"]))
+        if self.servo == "symmetric":
+            set_platen_velocity(*self.platens.symmetric_velocities(self.mean(self.top), self.mean(self.bot), SIGMA3))
         elif self.servo:
-            set_platen_velocity(*servo.platen_velocities(
-                self.mean(self.top), self.mean(self.bot), SIGMA3, P["platen_gain"], P["max_wall_speed"]))
+            set_platen_velocity(*self.platens.velocities(self.mean(self.top), self.mean(self.bot), SIGMA3))
 
     @staticmethod
     def mean(values):
@@ -929,20 +939,24 @@ def isotropic():
     unless it passed, the Lamé update: the order of the LIGGGHTS deck."""
     say("%s isotropic" % C["markers"]["stage"])
     table = Table(FILES["table_isotropic"])
-    SAMPLER.servo = True
+    SAMPLER.start_servo(True)
     converged = False
+    height = float("inf")  # after the previous interval (the creep test)
     for chunk in schedule.stage_chunks(P["iso_max_chunks"], CONTROL):
         run_chunk(chunk)
+        previous, height = height, z_top() - z_bottom()
         if BONDS.pairs:
             BONDS.check()
         if schedule.due(O.iter, P["output_steps"]):
             table.row()
             BONDS.row()
         if stop.isotropic_done(SAMPLER.mean(SAMPLER.top), SAMPLER.mean(SAMPLER.bot), SAMPLER.mean(SAMPLER.rad),
-                               SIGMA3, P["iso_tolerance"], unbalanced_estimate, P["iso_max_unbalanced"]):
+                               SIGMA3, P["iso_tolerance"], unbalanced_estimate, P["iso_max_unbalanced"],
+                               height - previous, P["iso_creep_limit"]):
             converged = True
             LAME.hold()
             break
+        SAMPLER.end_interval()
         LAME.update()
     if not converged:
         top, bottom, rad = SAMPLER.mean(SAMPLER.top), SAMPLER.mean(SAMPLER.bot), SAMPLER.mean(SAMPLER.rad)
@@ -976,7 +990,7 @@ def membrane_stage():
     engines = O.engines
     at = [i for i, engine in enumerate(engines) if isinstance(engine, NewtonIntegrator)][0]
     O.engines = engines[:at] + [drag] + engines[at:]  # forces are summed before the integrator
-    SAMPLER.servo = "symmetric"  # the drag resists an axial drift, which independent servos can sustain
+    SAMPLER.start_servo("symmetric")  # the drag resists an axial drift, which independent servos can sustain
     settled = False
     ratio = float("inf")
     previous = float("inf")  # the inner radius after the previous interval (the creep test)
@@ -992,6 +1006,7 @@ def membrane_stage():
                               still, unbalanced_estimate, P["iso_max_unbalanced"]):
             settled = True
             break
+        SAMPLER.end_interval()
     if not settled:
         say("%s membrane stage reached max_steps without equilibrium" % C["markers"]["warning"])
     SAMPLER.servo = False
