@@ -74,8 +74,10 @@ def test_the_deck_writes_the_contract():
     assert f'title "{" ".join(contract.RAW_COLUMNS)}"' in deck
     assert f'print "{" ".join(contract.RAW_COLUMNS)}" file {contract.TABLE_SHEAR}' in deck
     rename = engine("liggghts").dump_columns
-    contacts = next(line for line in deck.splitlines() if f" {contract.CONTACTS_DUMP} " in line)
+    contacts = next(line for line in deck.splitlines() if line.startswith("dump ") and f" {contract.CONTACTS_DUMP} " in line)
     assert [rename[c] for c in contacts.split()[6:]] == contract.CONTACT_COLUMNS
+    # the isotropic state's contacts too, at the start of shear (YADE writes them there as well)
+    assert f'write_dump all local {contract.CONTACTS_DUMP} {" ".join(contacts.split()[6:])}"' in deck
     forces = next(line for line in deck.splitlines() if line.startswith("dump d_forces"))
     assert [rename[c] for c in forces.split()[6:]] == contract.FORCE_COLUMNS
     particles = next(line for line in deck.splitlines() if line.startswith("dump d_particles"))
