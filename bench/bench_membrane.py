@@ -115,9 +115,12 @@ def seed_scale(strain: float, settle_steps: int, runs_dir: Path) -> None:
             run = run_loaded(member, runs_dir, quiet=True)
             stdout = (run.path / "stdout.txt").read_text()
             seconds, steps = shear_cost(stdout, engine)
-            reached = json.loads((run.path / "summary.json").read_text())["eps_a_reached"]
-            cost[label] = (seconds / reached, seconds, steps, reached, run.path.name)
-            print(f"{engine} {label}: {seconds:.1f} s for {steps} shear steps, εa {100 * reached:.3f} %")
+            plan = json.loads((run.path / "plan.json").read_text())
+            # the strain the platens imposed over those steps (both runs share the rate and the
+            # time step); the table's last row can fall short of the end by up to an output interval
+            strain_done = steps * plan["strain_rate"] * plan["timestep"]
+            cost[label] = (seconds / strain_done, seconds, steps, strain_done, run.path.name)
+            print(f"{engine} {label}: {seconds:.1f} s for {steps} shear steps, εa {100 * strain_done:.3f} %")
         ratio = cost["membrane"][0] / cost["wall"][0]
         rows.append((engine, cost, ratio))
         print(f"{engine}: membrane / Lamé wall cost per unit strain {ratio:.2f} (bound {SEED_BOUND:g})")
@@ -133,7 +136,7 @@ def seed_scale(strain: float, settle_steps: int, runs_dir: Path) -> None:
     for engine, cost, ratio in rows:
         body.append(f"| {engine} | {cost['wall'][0] / 100:.1f} | {cost['membrane'][0] / 100:.1f} | {ratio:.2f} | "
                     f"{'yes' if ratio <= SEED_BOUND else 'no'} |")
-    body += ["", "Runs (shear steps, seconds, strain reached):", ""]
+    body += ["", "Runs (shear steps, seconds, the axial strain the platens imposed over them):", ""]
     for engine, cost, _ in rows:
         for label, (_, seconds, steps, reached, name) in cost.items():
             body.append(f"- {engine}, {label}: {steps} steps, {seconds:.1f} s, εa {100 * reached:.3f} % ({name})")
