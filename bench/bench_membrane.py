@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import re
 import sys
 import tempfile
@@ -106,13 +107,15 @@ def seed_pair(engine: str, strain: float, settle_steps: int):
 
 def seed_scale(strain: float, settle_steps: int, runs_dir: Path) -> None:
     """The seed-000 membrane shear's cost per unit strain over the Lamé wall's, both engines."""
-    stamp = provenance.collect(ROOT, command=" ".join([WRITER, *sys.argv[1:]]))
+    load_before = os.getloadavg()[0]
     runs_dir.mkdir(parents=True, exist_ok=True)
-    rows = []
+    rows, solvers, members = [], {}, {}
     for engine in ("liggghts", "yade"):
         cost = {}
         for label, member in zip(("membrane", "wall"), seed_pair(engine, strain, settle_steps)):
             run = run_loaded(member, runs_dir, quiet=True)
+            solvers[engine] = json.loads((run.path / "status.json").read_text()).get("solver_version") or "unknown"
+            members[label] = run.path
             stdout = (run.path / "stdout.txt").read_text()
             seconds, steps = shear_cost(stdout, engine)
             plan = json.loads((run.path / "plan.json").read_text())
@@ -122,12 +125,17 @@ def seed_scale(strain: float, settle_steps: int, runs_dir: Path) -> None:
             cost[label] = (seconds / strain_done, seconds, steps, strain_done, run.path.name)
             print(f"{engine} {label}: {seconds:.1f} s for {steps} shear steps, εa {100 * strain_done:.3f} %")
         ratio = cost["membrane"][0] / cost["wall"][0]
+        lattice = json.loads((members["membrane"] / "membrane.json").read_text())
         rows.append((engine, cost, ratio))
         print(f"{engine}: membrane / Lamé wall cost per unit strain {ratio:.2f} (bound {SEED_BOUND:g})")
+    stamp = provenance.collect(ROOT, solvers=solvers, command=" ".join([WRITER, *sys.argv[1:]]))
+    extra = [("load", f"1-minute load average {load_before:.2f} at the start, {os.getloadavg()[0]:.2f} at the end "
+                      f"(runs already finished in {runs_dir.name} are reused)")]
     body = ["Seed 000 (2902 grains, 36 x 80 mm, I = 1e-4) from the consolidated packing "
             f"`{SEED_PACKING.relative_to(ROOT)}`, sheared to εa = {100 * strain:g} %, once with the Lamé wall and "
-            "once with the flexible membrane (ratio 40: 13 158 spheres, 39 000 bonds), one core each, the two "
-            "runs of an engine one after the other. Cost: solver seconds of the shear stage per unit axial "
+            f"once with the flexible membrane (ratio 40: {len(lattice['theta'])} spheres, {len(lattice['bonds'])} "
+            "bonds), one core each, the two runs of an engine one after the other under the same machine load "
+            "(so the ratio stands even where the seconds do not). Cost: solver seconds of the shear stage per unit axial "
             f"strain. The membrane's settling is cut at {settle_steps} steps (its warning is expected): the "
             f"cost of a shear step does not depend on it. Issue 20's bound: at most {SEED_BOUND:g} times the "
             "Lamé wall's.", "",
@@ -140,7 +148,7 @@ def seed_scale(strain: float, settle_steps: int, runs_dir: Path) -> None:
     for engine, cost, _ in rows:
         for label, (_, seconds, steps, reached, name) in cost.items():
             body.append(f"- {engine}, {label}: {steps} steps, {seconds:.1f} s, εa {100 * reached:.3f} % ({name})")
-    page = provenance.write_page(SEED_PAGE, "Membrane speed at seed 000's scale", WRITER, body, stamp)
+    page = provenance.write_page(SEED_PAGE, "Membrane speed at seed 000's scale", WRITER, body, stamp, extra)
     print(f"wrote {page}")
 
 
