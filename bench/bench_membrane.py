@@ -16,7 +16,7 @@ everything else equal. From the shear stage only
 Usage: python bench/bench_membrane.py
 
 ``--seed-scale`` measures the issue's own figure instead, at seed 000's scale (2902 grains, ratio
-40: 13 158 membrane spheres), in both engines: the shear stage's cost per unit axial strain with
+40: about 14 000 membrane spheres), in both engines: the shear stage's cost per unit axial strain with
 the membrane over the same with the Lamé wall, on a short strain interval (``--strain``, default
 0.2 %) from the same consolidated packing (configs/packings/seed000_consolidated_packing.csv, the
 grains of a seed-000 Lamé run at the end of its isotropic stage, with the walls that held them in
@@ -125,9 +125,9 @@ def seed_scale(strain: float, settle_steps: int, runs_dir: Path) -> None:
             cost[label] = (seconds / strain_done, seconds, steps, strain_done, run.path.name)
             print(f"{engine} {label}: {seconds:.1f} s for {steps} shear steps, εa {100 * strain_done:.3f} %")
         ratio = cost["membrane"][0] / cost["wall"][0]
-        lattice = json.loads((members["membrane"] / "membrane.json").read_text())
         rows.append((engine, cost, ratio))
         print(f"{engine}: membrane / Lamé wall cost per unit strain {ratio:.2f} (bound {SEED_BOUND:g})")
+    lattice = json.loads((members["membrane"] / "membrane.json").read_text())  # the same in both engines
     stamp = provenance.collect(ROOT, solvers=solvers, command=" ".join([WRITER, *sys.argv[1:]]))
     extra = [("load", f"1-minute load average {load_before:.2f} at the start, {os.getloadavg()[0]:.2f} at the end "
                       f"(runs already finished in {runs_dir.name} are reused)")]

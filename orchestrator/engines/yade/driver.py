@@ -145,7 +145,7 @@ def build():
         laws += [Law2_ScGeom6D_CohFrictPhys_CohesionMoment(useIncrementalForm=True)]
     if M:  # bonded membrane spheres (CohFrictPhys, no moments) and frictionless grain-membrane contacts
         # no law needs the relative rotations unless grain bonds carry moments: not computing them
-        # saves 29 % of the interaction loop of the smoke membrane run (bench/bench_membrane.py)
+        # saves 29 % of the interaction loop of the smoke membrane run (O.timingEnabled: 42.1 against 29.7 s)
         sphere_geom = Ig2_Sphere_Sphere_ScGeom6D(updateRotations=bool(P["bonds"]))
         ip2s += [Ip2_CohFrictMat_CohFrictMat_CohFrictPhys(), Ip2_FrictMat_FrictMat_FrictPhys()]
         laws += [Law2_ScGeom6D_CohFrictPhys_CohesionMoment(), Law2_ScGeom_FrictPhys_CundallStrack()]
@@ -384,7 +384,7 @@ class MembraneBoundary(object):
 
     def centres(self):
         """(N, 3) array of every membrane sphere's centre, in lattice order."""
-        return np.array([(p[0], p[1], p[2]) for p in [s.pos for s in self.states]])
+        return np.array([(p[0], p[1], p[2]) for p in (s.pos for s in self.states)])
 
     def end_radius(self):
         """Mean centre radius of the end rows (m)."""
